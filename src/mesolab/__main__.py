@@ -1,0 +1,5 @@
+import sys
+
+from mesolab.cli import main
+
+sys.exit(main())

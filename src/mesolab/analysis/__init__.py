@@ -1,0 +1,1 @@
+"""mesolab.analysis."""

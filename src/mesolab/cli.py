@@ -1,0 +1,118 @@
+"""The ``mesolab`` command line.
+
+Subcommands are thin: each parses its options, then calls the Python API of its
+subpackage. Bad input (:class:`mesolab.errors.InputError`) prints one line and exits
+with status 2; an unexpected failure exits with status 1.
+
+Subpackages that own a subcommand (``dic``, ``silo``) expose in their ``cli`` module
+``add_arguments(parser)`` and ``run(args) -> int``; they are imported lazily so that
+``mesolab --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+from mesolab import __version__
+from mesolab.errors import InputError
+
+DESCRIPTION = """\
+mesolab: meso-scale discrete models of brittle and granular materials
+(Kozicki 2007: Lattice Geometrical Model, digital image correlation, silo automata).
+
+Start with `mesolab demo`: it builds a 2D concrete specimen, pulls it apart until it
+breaks (about two minutes) and tells you where the pictures are. Then copy a scenario
+from examples/ and run it with `mesolab run SCENARIO.toml`.
+"""
+
+EPILOG = """\
+examples:
+  mesolab demo --out demo-run
+  mesolab run examples/tension_2d.toml --out runs/tension
+  mesolab run examples/tension_2d.toml --out runs/tension --resume   # after Ctrl-C
+  mesolab dic ref.png def1.png def2.png --subset 31 --step 10 --method icgn --out dic
+  mesolab silo examples/silo/mass_flow.toml --out silo
+  mesolab bench
+
+Exit status: 0 success, 2 bad input (one-line message), 1 internal failure.
+"""
+
+# subcommand -> module exposing add_arguments(parser) and run(args) -> int
+_DELEGATED = {
+    "demo": ("mesolab.lattice.cli", "add_demo_arguments", "run_demo",
+             "run the embedded default: a 2D three-phase concrete specimen in tension, to failure"),
+    "run": ("mesolab.lattice.cli", "add_run_arguments", "run_scenario",
+            "run a lattice scenario file (TOML)"),
+    "verify": ("mesolab.lattice.verify", "add_arguments", "run",
+               "re-run the thesis's Chapter 5 checks and write a report"),
+    "dic": ("mesolab.dic.cli", "add_arguments", "run",
+            "digital image correlation: displacement and strain maps from images"),
+    "silo": ("mesolab.silo.cli", "add_arguments", "run",
+             "cellular automata for granular flow in silos"),
+    "bench": ("mesolab.lattice.bench", "add_arguments", "run",
+              "print throughput figures for this machine"),
+}
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
+    parser.add_argument("--threads", type=int, default=None, metavar="N",
+                        help="number of compute threads (default: all cores)")
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """Build the argument parser; only the chosen subcommand's module is imported."""
+    parser = argparse.ArgumentParser(
+        prog="mesolab", description=DESCRIPTION, epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"mesolab {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    wanted = None
+    if argv:
+        wanted = next((a for a in argv if not a.startswith("-")), None)
+    for name, (module, adder, _runner, helptext) in _DELEGATED.items():
+        p = sub.add_parser(name, help=helptext, description=helptext,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        if name == wanted:
+            getattr(importlib.import_module(module), adder)(p)
+            _add_common(p)
+    return parser
+
+
+def _set_threads(threads: int | None) -> None:
+    if threads is None:
+        return
+    if threads < 1:
+        raise InputError(f"--threads must be >= 1 (got {threads})")
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
+    import numba
+
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``mesolab`` command; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    module, _adder, runner, _help = _DELEGATED[args.command]
+    try:
+        _set_threads(getattr(args, "threads", None))
+        return int(getattr(importlib.import_module(module), runner)(args) or 0)
+    except InputError as error:
+        print(f"mesolab {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\nmesolab {args.command}: interrupted; partial results and a checkpoint "
+              "are kept (use --resume to continue)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""Scenario files: TOML tables validated one-to-one against the Python API.
+
+Every table of a scenario file maps onto a pydantic model whose fields are the keyword
+arguments of the call it configures. Unknown keys, wrong types and out-of-range values
+fail at load time with one line that names the key, what was expected and what was got:
+``specimen.cell must be > 0 (got -0.001)``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from mesolab.errors import InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+Model = TypeVar("Model", bound=BaseModel)
+
+
+class Strict(BaseModel):
+    """Base of every scenario table: unknown keys are errors, values are validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, turning every failure into a one-line :class:`InputError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"scenario file {str(path)!r} does not exist or is not a file")
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"scenario file {str(path)!r} is not valid TOML: {error}") from None
+    except OSError as error:
+        raise InputError(f"scenario file {str(path)!r} cannot be read: {error.strerror}") from None
+
+
+def _describe(error: dict[str, Any], prefix: str) -> str:
+    location = ".".join(str(part) for part in error.get("loc", ()))
+    key = f"{prefix}.{location}" if prefix and location else (prefix or location or "value")
+    kind = error.get("type", "")
+    got = error.get("input")
+    if kind == "extra_forbidden":
+        return f"{key} is not a known key (got {got!r})"
+    if kind == "missing":
+        return f"{key} is required but missing"
+    message = error.get("msg", "is invalid")
+    message = message[0].lower() + message[1:] if message else message
+    message = message.removeprefix("value error, ")
+    return f"{key}: {message} (got {got!r})"
+
+
+def validate(model: type[Model], data: Any, prefix: str = "") -> Model:
+    """Validate ``data`` against ``model``; raise a one-line :class:`InputError` if bad.
+
+    Parameters
+    ----------
+    model : type of pydantic model
+        The table's schema.
+    data : mapping
+        The parsed table.
+    prefix : str
+        The table's name in the file (``"specimen"``), used in messages.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"{prefix or 'scenario'} must be a table (got {data!r})")
+    try:
+        return model.model_validate(data)
+    except ValidationError as error:
+        raise InputError(_describe(error.errors()[0], prefix)) from None
