@@ -2,8 +2,15 @@ import numpy as np
 import pytest
 
 from mesolab.errors import InputError
-from mesolab.specimen.grading import (PRESETS, aggregate_diameters, fuller_passing, make_grading,
-                                      measure, sieve_fractions, walraven_cross_section)
+from mesolab.specimen.grading import (
+    PRESETS,
+    aggregate_diameters,
+    fuller_passing,
+    make_grading,
+    measure,
+    sieve_fractions,
+    walraven_cross_section,
+)
 
 
 def test_fuller_is_sqrt_law_and_passes_everything_at_d_max():

@@ -281,8 +281,8 @@ def place_aggregates(diameters: np.ndarray, size: Sequence[float], rng: np.rando
 def generate_aggregates(size: Sequence[float], grading: str | Sequence[Sequence[float]]
                         = "fuller", fraction: float = 0.4, d_min: float = D_MIN_DEFAULT,
                         d_max: float | None = None, seed: int = 0, max_attempts: int = 20000,
-                        margin: float = SPACING, tolerance: float = 0.01, rng: np.random.Generator | None = None
-                        ) -> Aggregates:
+                        margin: float = SPACING, tolerance: float = 0.01,
+                        rng: np.random.Generator | None = None) -> Aggregates:
     """Diameters from a grading curve, placed at random (Sect. 4.5.2).
 
     The keyword arguments are those of :class:`AggregatesConfig` (scenario table

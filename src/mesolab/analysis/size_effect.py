@@ -1,0 +1,154 @@
+"""Bažant's size-effect law fitted by Levenberg-Marquardt (Sect. 3.5, Eq. 3.6).
+
+    sigma_N = B f_t / sqrt(1 + D / D0)                                        (3.6)
+
+sigma_N the nominal strength, D the specimen size, D0 the transitional size and B a
+dimensionless geometry factor. Only the product B f_t is identifiable from (D, sigma_N)
+pairs; with a known f_t the fit reports B = (B f_t) / f_t. The thesis fitted B and D0
+with a non-linear least-squares Marquardt-Levenberg algorithm (Fig. 3.19).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+from mesolab.errors import InputError
+
+
+@dataclass(frozen=True)
+class SizeEffectFit:
+    """Fitted parameters of Eq. 3.6 and their standard errors.
+
+    Attributes
+    ----------
+    b_ft, b_ft_error : float
+        B f_t and its standard error, Pa (units of sigma_N).
+    d0, d0_error : float
+        Transitional size D0 and its standard error, m (units of D).
+    b, b_error : float or None
+        B = b_ft / f_t and its error, when ``tensile_strength`` was given.
+    residual_rms : float
+        Root-mean-square residual of sigma_N, Pa.
+    """
+
+    b_ft: float
+    b_ft_error: float
+    d0: float
+    d0_error: float
+    b: float | None
+    b_error: float | None
+    residual_rms: float
+
+    def predict(self, size: np.ndarray | float) -> np.ndarray:
+        """sigma_N of Eq. 3.6 at sizes ``size`` (m)."""
+        return size_effect_law(np.asarray(size, dtype=np.float64), self.b_ft, self.d0)
+
+
+def size_effect_law(size: np.ndarray, b_ft: float, d0: float) -> np.ndarray:
+    """Eq. 3.6: B f_t / sqrt(1 + D / D0)."""
+    return b_ft / np.sqrt(1.0 + size / d0)
+
+
+def fit_size_effect(size: Sequence[float], strength: Sequence[float],
+                    tensile_strength: float | None = None) -> SizeEffectFit:
+    """Fit Eq. 3.6 to nominal strengths by Levenberg-Marquardt (``method='lm'``).
+
+    Parameters
+    ----------
+    size : sequence of float
+        Specimen sizes D, m (repeated sizes, e.g. several seeds, are fine).
+    strength : sequence of float
+        Nominal strengths sigma_N, Pa.
+    tensile_strength : float, optional
+        f_t, Pa, to report B itself.
+
+    Returns
+    -------
+    SizeEffectFit
+
+    Raises
+    ------
+    InputError
+        Fewer than 3 distinct sizes, non-positive or non-finite values, or a data set
+        that does not fall with size (then D0 is not defined).
+    """
+    size = np.asarray(size, dtype=np.float64).ravel()
+    strength = np.asarray(strength, dtype=np.float64).ravel()
+    if size.shape != strength.shape:
+        raise InputError(f"size and strength must have equal length (got {size.size} and "
+                         f"{strength.size})")
+    if np.unique(size).size < 3:
+        raise InputError(f"size must hold at least 3 distinct specimen sizes "
+                         f"(got {np.unique(size).size})")
+    for name, values in (("size", size), ("strength", strength)):
+        if not (np.all(np.isfinite(values)) and np.all(values > 0)):
+            raise InputError(f"{name} values must be finite and > 0 (got {values.tolist()})")
+    if tensile_strength is not None and not tensile_strength > 0:
+        raise InputError(f"tensile_strength must be > 0 Pa (got {tensile_strength!r})")
+    # Start from the linear form 1/sigma^2 = 1/(B f_t)^2 + D / ((B f_t)^2 D0).
+    slope, intercept = np.polyfit(size, 1.0 / strength**2, 1)
+    if slope <= 0:
+        raise InputError("strength must decrease with size for Eq. 3.6 to apply "
+                         f"(fitted 1/sigma^2 slope {slope:.3g} <= 0)")
+    intercept = max(intercept, 1e-3 / strength.max() ** 2)
+    guess = (1.0 / np.sqrt(intercept), intercept / slope)
+    # Fit in scaled variables so both parameters are of order one for the LM steps.
+    size_scale, stress_scale = float(np.median(size)), float(np.median(strength))
+
+    def model(scaled_size: np.ndarray, b_ft: float, d0: float) -> np.ndarray:
+        return size_effect_law(scaled_size, b_ft, np.abs(d0))
+
+    try:
+        parameters, covariance = curve_fit(
+            model, size / size_scale, strength / stress_scale,
+            p0=(guess[0] / stress_scale, guess[1] / size_scale), method="lm", maxfev=10000)
+    except RuntimeError as error:
+        raise InputError(f"size-effect fit did not converge: {error}") from None
+    errors = np.sqrt(np.clip(np.diag(covariance), 0.0, np.inf))
+    b_ft = float(parameters[0] * stress_scale)
+    d0 = float(abs(parameters[1]) * size_scale)
+    b_ft_error = float(errors[0] * stress_scale)
+    d0_error = float(errors[1] * size_scale)
+    residual = strength - size_effect_law(size, b_ft, d0)
+    b = None if tensile_strength is None else b_ft / tensile_strength
+    b_error = None if tensile_strength is None else b_ft_error / tensile_strength
+    return SizeEffectFit(b_ft, b_ft_error, d0, d0_error, b, b_error,
+                         float(np.sqrt(np.mean(residual**2))))
+
+
+def plot_size_effect(size: Sequence[float], strength: Sequence[float], fit: SizeEffectFit,
+                     path: str | Path, title: str = "Size effect (Eq. 3.6)") -> Path:
+    """Write log sigma_N against log D with the fitted law (cf. Fig. 3.19) to ``path``.
+
+    Also draws the strength criterion (horizontal, sigma_N = B f_t) and LEFM (slope -1/2)
+    asymptotes. Uses the non-interactive Agg backend.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    size = np.asarray(size, dtype=np.float64)
+    strength = np.asarray(strength, dtype=np.float64)
+    figure = Figure(figsize=(5.0, 4.0))
+    axes = figure.add_subplot()
+    ratio = size / fit.d0
+    line = np.geomspace(min(ratio.min(), 0.1), max(ratio.max(), 10.0), 200)
+    axes.plot(np.log10(ratio), np.log10(strength / fit.b_ft), "o", label="data")
+    axes.plot(np.log10(line), np.log10(1.0 / np.sqrt(1.0 + line)), "-",
+              label=f"Eq. 3.6: B f_t = {fit.b_ft:.3g}, D0 = {fit.d0:.3g}")
+    axes.plot(np.log10(line), np.zeros_like(line), ":", color="grey", label="strength")
+    axes.plot(np.log10(line), -0.5 * np.log10(line), "--", color="grey", label="LEFM")
+    axes.set_xlabel("log(D / D0)")
+    axes.set_ylabel("log(sigma_N / (B f_t))")
+    axes.set_title(title)
+    axes.legend(fontsize="small")
+    figure.tight_layout()
+    path = Path(path)
+    figure.savefig(path, dpi=120)
+    return path

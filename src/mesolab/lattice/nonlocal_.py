@@ -1,0 +1,156 @@
+"""Non-local beam strain (Sect. 4.6, Eq. 4.20-4.21).
+
+The strain that decides a beam's removal may be replaced by a weighted mean over the
+beams whose centres lie within ``radius_factor * l_c`` (3 l_c in the thesis, where the
+Gauss weight has fallen to about 0.1 %):
+
+    eps_bar_k = sum_i w(r_ki) eps_i d_i |cos a_ki| / sum_i w(r_ki) d_i |cos a_ki|,
+    w(r) = exp(-(r / l_c)^2) / (l_c sqrt(pi)),                               (4.20, 4.21)
+
+r_ki the distance between beam centres, d_i the beam length and a_ki the angle between
+the beams. The mean is normalised, so a uniform strain field stays uniform; the beam
+itself is included (r = 0, cos = 1); only live beams contribute.
+
+Choices made here:
+
+* the neighbour lists and the factors ``w(r_ki) d_i`` are built once, from the initial
+  centres and lengths (strains before failure are ~1e-3, so distances change by far
+  less than l_c); rebuild with :func:`build_neighbours` if a run needs otherwise;
+* ``|cos a_ki|`` is recomputed at every call from the *current* unit directions, since
+  beams rotate, and it costs one dot product per pair.
+
+The pair search uses :class:`scipy.spatial.cKDTree`, O(M) for a fixed l_c. Memory:
+about 12 bytes per pair, pairs ~ M * (area or volume of the 3 l_c ball) / (space per
+beam); e.g. 2D, l_c = 1 mm, 0.22 mm^2 per beam: ~130 pairs per beam.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from mesolab.errors import InputError
+from mesolab.lattice import _kernels_nonlocal
+
+
+@dataclass(frozen=True)
+class NonlocalNeighbours:
+    """CSR lists of neighbouring beams with their weights.
+
+    Attributes
+    ----------
+    indptr : ndarray of int64, shape (M + 1,)
+        Beam k's neighbours are ``indices[indptr[k]:indptr[k + 1]]`` (sorted, k included).
+    indices : ndarray of int32, shape (nnz,)
+    weight : ndarray of float64, shape (nnz,)
+        ``w(r_ki) d_i``, units 1/m * m = dimensionless.
+    length_scale : float
+        Characteristic length l_c, m.
+    radius : float
+        Cut-off distance between centres, m.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    weight: np.ndarray
+    length_scale: float
+    radius: float
+
+    @property
+    def beams(self) -> int:
+        """Number of beams M."""
+        return self.indptr.shape[0] - 1
+
+
+def gauss_weight(distance: np.ndarray | float, length_scale: float) -> np.ndarray:
+    """Gauss weighting function of Eq. 4.21, 1/m: exp(-(r/l_c)^2) / (l_c sqrt(pi))."""
+    if not length_scale > 0:
+        raise InputError(f"length_scale must be > 0 m (got {length_scale!r})")
+    ratio = np.asarray(distance, dtype=np.float64) / length_scale
+    return np.exp(-ratio * ratio) / (length_scale * np.sqrt(np.pi))
+
+
+def build_neighbours(centres: np.ndarray, length: np.ndarray, length_scale: float,
+                     radius_factor: float = 3.0) -> NonlocalNeighbours:
+    """Neighbour lists of Eq. 4.20 over beam centres within ``radius_factor * l_c``.
+
+    Parameters
+    ----------
+    centres : ndarray, shape (M, 2) or (M, 3)
+        Beam centres, m.
+    length : ndarray, shape (M,)
+        Beam lengths d_i, m (initial lengths in a run).
+    length_scale : float
+        Characteristic length l_c, m (Eq. 4.21).
+    radius_factor : float
+        Cut-off in units of l_c (3 in Sect. 4.6).
+
+    Returns
+    -------
+    NonlocalNeighbours
+    """
+    centres = np.asarray(centres, dtype=np.float64)
+    length = np.asarray(length, dtype=np.float64).ravel()
+    if centres.ndim != 2 or centres.shape[1] not in (2, 3):
+        raise InputError(f"centres must have shape (M, 2) or (M, 3) (got {centres.shape})")
+    count = centres.shape[0]
+    if length.shape[0] != count:
+        raise InputError(f"length must have one entry per beam ({count}) "
+                         f"(got {length.shape[0]})")
+    if not np.all(np.isfinite(centres)) or not np.all(length > 0):
+        raise InputError("centres must be finite and length > 0 m")
+    if not length_scale > 0:
+        raise InputError(f"nonlocal.length_scale must be > 0 m (got {length_scale!r})")
+    if not radius_factor > 0:
+        raise InputError(f"nonlocal.radius_factor must be > 0 (got {radius_factor!r})")
+    radius = float(radius_factor * length_scale)
+    pairs = cKDTree(centres).query_pairs(radius, output_type="ndarray")
+    indptr, columns = _kernels_nonlocal.csr_from_pairs(pairs[:, 0], pairs[:, 1], count)
+    weight = _kernels_nonlocal.pair_weights(np.ascontiguousarray(centres), length, indptr,
+                                            columns, float(length_scale))
+    return NonlocalNeighbours(indptr, columns, weight, float(length_scale), radius)
+
+
+def nonlocal_strain(strain: np.ndarray, direction: np.ndarray, alive: np.ndarray,
+                    neighbours: NonlocalNeighbours, out: np.ndarray | None = None
+                    ) -> np.ndarray:
+    """Non-local strain of every beam, Eq. 4.20, from the current directions.
+
+    Parameters
+    ----------
+    strain : ndarray, shape (M,)
+        Local strains (d - d_init) / d_init.
+    direction : ndarray, shape (M, 2) or (M, 3)
+        Current unit directions of the beams.
+    alive : ndarray of bool, shape (M,)
+        Live beams; removed beams neither contribute nor get a new value.
+    neighbours : NonlocalNeighbours
+        From :func:`build_neighbours`.
+    out : ndarray, shape (M,), optional
+        Written in place when given.
+
+    Returns
+    -------
+    ndarray, shape (M,)
+        Non-local strains; a removed beam keeps its local strain.
+    """
+    count = neighbours.beams
+    strain = np.ascontiguousarray(strain, dtype=np.float64)
+    direction = np.ascontiguousarray(direction, dtype=np.float64)
+    alive = np.ascontiguousarray(alive, dtype=np.bool_)
+    if strain.shape != (count,) or alive.shape != (count,):
+        raise InputError(f"strain and alive must have shape ({count},) "
+                         f"(got {strain.shape} and {alive.shape})")
+    if direction.ndim != 2 or direction.shape[0] != count or direction.shape[1] not in (2, 3):
+        raise InputError(f"direction must have shape ({count}, 2 or 3) "
+                         f"(got {direction.shape})")
+    if out is None:
+        out = np.empty(count, dtype=np.float64)
+    elif out.shape != (count,) or out.dtype != np.float64:
+        raise InputError(f"out must be float64 of shape ({count},) (got {out.dtype} "
+                         f"{out.shape})")
+    _kernels_nonlocal.nonlocal_strain(strain, direction, alive, neighbours.indptr,
+                                      neighbours.indices, neighbours.weight, out)
+    return out

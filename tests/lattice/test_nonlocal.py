@@ -1,0 +1,120 @@
+import numba
+import numpy as np
+import pytest
+
+from mesolab.errors import InputError
+from mesolab.lattice.nonlocal_ import build_neighbours, gauss_weight, nonlocal_strain
+
+
+def _beams(count, dimension, seed=0):
+    rng = np.random.default_rng(seed)
+    centres = rng.random((count, dimension)) * 0.02
+    direction = rng.normal(size=(count, dimension))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    length = rng.uniform(0.0005, 0.0015, count)
+    return rng, centres, direction, length
+
+
+def _reference(strain, direction, alive, centres, length, length_scale, radius):
+    """O(M^2) Eq. 4.20 straight from the text."""
+    result = strain.copy()
+    for k in range(strain.size):
+        if not alive[k]:
+            continue
+        numerator = denominator = 0.0
+        for i in range(strain.size):
+            r = np.linalg.norm(centres[k] - centres[i])
+            if r > radius or not alive[i]:
+                continue
+            w = np.exp(-(r / length_scale) ** 2) / (length_scale * np.sqrt(np.pi))
+            c = abs(direction[k] @ direction[i])
+            numerator += w * strain[i] * length[i] * c
+            denominator += w * length[i] * c
+        if denominator > 0:
+            result[k] = numerator / denominator
+    return result
+
+
+def test_gauss_weight_eq_4_21():
+    assert gauss_weight(0.0, 0.002) == pytest.approx(1.0 / (0.002 * np.sqrt(np.pi)))
+    # At 3 l_c the weight is ~0.1 % of its peak (Sect. 4.6, Fig. 4.22).
+    assert gauss_weight(0.006, 0.002) / gauss_weight(0.0, 0.002) == pytest.approx(np.exp(-9))
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_matches_brute_force(dimension):
+    rng, centres, direction, length = _beams(300, dimension)
+    strain = rng.normal(0.001, 0.0005, 300)
+    alive = rng.random(300) > 0.2
+    neighbours = build_neighbours(centres, length, 0.002)
+    got = nonlocal_strain(strain, direction, alive, neighbours)
+    expected = _reference(strain, direction, alive, centres, length, 0.002, 0.006)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-18)
+    # CSR lists hold each beam itself, sorted, symmetric.
+    for k in range(300):
+        row = neighbours.indices[neighbours.indptr[k]:neighbours.indptr[k + 1]]
+        assert k in row and np.all(np.diff(row) > 0)
+
+
+def test_uniform_field_stays_uniform():
+    rng, centres, direction, length = _beams(500, 2, seed=3)
+    alive = rng.random(500) > 0.3
+    neighbours = build_neighbours(centres, length, 0.001)
+    got = nonlocal_strain(np.full(500, 0.0017), direction, alive, neighbours)
+    np.testing.assert_allclose(got, 0.0017, rtol=1e-13)
+
+
+def test_small_length_scale_is_local_and_dead_beams_keep_strain():
+    rng, centres, direction, length = _beams(200, 2, seed=4)
+    strain = rng.random(200)
+    alive = np.ones(200, bool)
+    alive[:10] = False
+    neighbours = build_neighbours(centres, length, 1e-7)
+    got = nonlocal_strain(strain, direction, alive, neighbours)
+    np.testing.assert_array_equal(got[:10], strain[:10])
+    np.testing.assert_allclose(got, strain, rtol=1e-14)
+
+
+def test_directions_update_the_cosine():
+    centres = np.array([[0.0, 0.0], [0.001, 0.0]])
+    length = np.array([0.001, 0.001])
+    neighbours = build_neighbours(centres, length, 0.001)
+    strain = np.array([1.0, 0.0])
+    alive = np.ones(2, bool)
+    parallel = nonlocal_strain(strain, np.array([[1.0, 0.0], [1.0, 0.0]]), alive, neighbours)
+    perpendicular = nonlocal_strain(strain, np.array([[1.0, 0.0], [0.0, 1.0]]), alive,
+                                    neighbours)
+    w = np.exp(-1.0)
+    assert parallel[0] == pytest.approx(1.0 / (1.0 + w))
+    assert perpendicular.tolist() == [1.0, 0.0]
+
+
+def test_identical_for_one_and_two_threads():
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has a single thread here")
+    rng, centres, direction, length = _beams(4000, 2, seed=5)
+    strain = rng.normal(0.001, 0.001, 4000)
+    alive = rng.random(4000) > 0.1
+    neighbours = build_neighbours(centres, length, 0.0005)
+    previous = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = nonlocal_strain(strain, direction, alive, neighbours)
+        numba.set_num_threads(2)
+        two = nonlocal_strain(strain, direction, alive, neighbours)
+    finally:
+        numba.set_num_threads(previous)
+    np.testing.assert_array_equal(one, two)
+
+
+def test_bad_inputs():
+    _, centres, direction, length = _beams(10, 2)
+    with pytest.raises(InputError, match="length_scale"):
+        build_neighbours(centres, length, 0.0)
+    with pytest.raises(InputError, match="length"):
+        build_neighbours(centres, length[:5], 0.001)
+    neighbours = build_neighbours(centres, length, 0.001)
+    with pytest.raises(InputError, match="strain"):
+        nonlocal_strain(np.zeros(9), direction, np.ones(10, bool), neighbours)
+    with pytest.raises(InputError, match="direction"):
+        nonlocal_strain(np.zeros(10), direction[:, :1], np.ones(10, bool), neighbours)
