@@ -1,0 +1,37 @@
+"""``mesolab silo SCENARIO.toml [--out DIR]``: run a silo cellular-automaton scenario.
+
+The top-level CLI adds ``--quiet`` and ``--threads``. The scenario is validated and the
+geometry built before anything is written, so bad input (exit status 2) never touches
+an existing result folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from mesolab.config import read_toml
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``mesolab silo``."""
+    parser.add_argument("scenario", metavar="SCENARIO.toml",
+                        help="silo scenario: [silo], [automaton], [run] tables (SI units)")
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="result folder (default: silo-<scenario name>)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the scenario; return the exit status (0 on success)."""
+    from mesolab.silo.runner import run_scenario
+    from mesolab.silo.scenario import load
+
+    scenario = load(read_toml(args.scenario))
+    out = Path(args.out) if args.out else Path(f"silo-{Path(args.scenario).stem}")
+    quiet = bool(getattr(args, "quiet", False))
+    summary = run_scenario(scenario, out, progress=not quiet and sys.stderr.isatty())
+    if not quiet:
+        print(f"mesolab silo: {summary['model']} run of {summary['steps']} steps, "
+              f"{summary['discharged']} particles discharged; results in {out}/")
+    return 0

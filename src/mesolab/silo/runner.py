@@ -1,0 +1,199 @@
+"""Run a validated silo scenario and write its results (the ``mesolab silo`` outputs).
+
+Outputs in the result folder:
+
+================  ==========================================================
+``pattern_NNNNNNNN.png``  tracer-layer flow pattern at the snapshot steps
+``flow_rate.png``         particles that moved through each cell (darker = more)
+``density.png``           time-averaged occupancy (darker = denser)
+``discharge.csv``         ``step,discharged,in_silo``
+``discharge.png``         discharge and flow rate against step (Fig. A.13)
+``flow_counts.npy``       particle arrivals per cell (padded grid, axis 0 up)
+``grid.json``             shape, cell size, origin, up axis of the arrays
+``discharge.gif``         animation of the discharge
+``summary.json``          scenario echo and the measured numbers
+================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from mesolab.silo import analysis, render
+from mesolab.silo._kernels import occupancy_add
+from mesolab.silo.geometry import PAD, build_silo
+from mesolab.silo.scenario import Scenario
+from mesolab.silo.voids import VoidAutomaton
+
+
+def prepare(scenario: Scenario):
+    """Build everything the run needs (all input errors surface here, before writing)."""
+    if scenario.automaton.model == "lattice_gas":
+        from mesolab.silo.lattice_gas import prepare_gas
+
+        return prepare_gas(scenario)
+    silo = build_silo(**scenario.silo.geometry())
+    return VoidAutomaton(silo, layers=scenario.silo.layers, **scenario.automaton.void_arguments())
+
+
+def grid_description(silo, extra: dict | None = None) -> dict:
+    """The ``grid.json`` content: how to read the saved arrays."""
+    axes = ["height", "x"] if silo.dimension == 2 else ["height", "y", "x"]
+    info = {"shape": list(silo.interior.shape), "axes": axes, "up_axis": 0,
+            "cell": silo.cell, "spacing": list(silo.spacing), "origin": list(silo.origin),
+            "grid": silo.grid, "padding_cells": PAD,
+            "hexagonal_odd_rows_shifted": silo.grid == "hexagonal",
+            "units": "m; origin is the centre of array element 0, x from the silo axis"}
+    info.update(extra or {})
+    return info
+
+
+class _Frames:
+    """Keeps at most ``2 * wanted`` evenly spaced frames of a run of unknown length."""
+
+    def __init__(self, wanted: int):
+        self.wanted, self.every, self.frames = wanted, 1, []
+
+    def offer(self, index: int, make) -> None:
+        if self.wanted == 0 or index % self.every:
+            return
+        self.frames.append((index, make()))
+        if len(self.frames) >= 2 * self.wanted:
+            self.every *= 2
+            self.frames = [f for f in self.frames if f[0] % self.every == 0]
+
+
+def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress: bool) -> dict:
+    """Discharge the silo with the void automaton and write all outputs to ``out``."""
+    run = scenario.run
+    silo = automaton.silo
+    total = run.steps if run.steps is not None else run.max_steps
+    record = run.record_every or max(1, min(50, (run.steps or 20000) // 500))
+    snapshots = sorted(set(run.snapshots))
+    fractions = [0.25, 0.5, 0.75] if not snapshots else []
+    hexagonal = silo.grid == "hexagonal"
+    occupancy = np.zeros(automaton.state.shape)
+    samples = 0
+    rows = [(0, 0, automaton.in_silo)]
+    frames = _Frames(run.frames)
+    frames.offer(0, lambda: render.pattern_rgb(render.section(automaton.state)))
+    written = []
+
+    def snapshot():
+        path = out / f"pattern_{automaton.step:08d}.png"
+        render.save_pattern(path, automaton.state, hexagonal)
+        written.append(path.name)
+
+    snapshot()
+    measured = None
+    started = time.perf_counter()
+    bar = tqdm(total=total if run.steps else automaton.initial, disable=not progress,
+               unit="step" if run.steps else "particle", file=sys.stderr)
+    index = 0
+    while automaton.step < total:
+        chunk = min(record, total - automaton.step)
+        upcoming = [s for s in snapshots if s > automaton.step]
+        if upcoming:
+            chunk = min(chunk, upcoming[0] - automaton.step)
+        discharged = automaton.advance(chunk)
+        rows.append((automaton.step, automaton.discharged, automaton.in_silo))
+        occupancy_add(automaton.state.reshape(-1), occupancy.reshape(-1))
+        samples += 1
+        index += 1
+        frames.offer(index, lambda: render.pattern_rgb(render.section(automaton.state)))
+        bar.update(chunk if run.steps else int(discharged.sum()))
+        if automaton.step in snapshots:
+            snapshot()
+        while fractions and automaton.discharged >= fractions[0] * automaton.initial:
+            fractions.pop(0)
+            snapshot()
+        if measured is None and automaton.discharged >= run.measure_at * automaton.initial:
+            measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
+            measured["discharged_fraction"] = automaton.discharged / automaton.initial
+        if run.until_empty and (automaton.in_silo == 0 or (discharged.sum() == 0
+                                                            and automaton._count == 0)):
+            break
+    bar.close()
+    wall = time.perf_counter() - started
+    if automaton.step not in snapshots or not written[-1].endswith(f"{automaton.step:08d}.png"):
+        snapshot()
+    table = np.array(rows, dtype=np.int64)
+    np.savetxt(out / "discharge.csv", table, fmt="%d", delimiter=",",
+               header="step,discharged,in_silo", comments="")
+    render.save_discharge_plot(out / "discharge.png", table[:, 0], table[:, 1], table[:, 2],
+                               title=f"rule {automaton.rule.name}")
+    solid = ~silo.interior
+    render.save_map(out / "flow_rate.png", automaton.flow, solid, hexagonal)
+    render.save_map(out / "density.png", occupancy / max(samples, 1), solid, hexagonal,
+                    logarithmic=False)
+    if silo.dimension == 3:
+        middle = PAD + int(0.5 * silo.height / silo.cell)
+        render.save_pattern(out / "pattern_horizontal_final.png", automaton.state,
+                            plane="horizontal", height_index=middle)
+        render.save_map(out / "flow_rate_horizontal.png", automaton.flow, solid,
+                        plane="horizontal", height_index=middle)
+        written.append("pattern_horizontal_final.png")
+    np.save(out / "flow_counts.npy", automaton.flow)
+    (out / "grid.json").write_text(json.dumps(grid_description(silo), indent=2))
+    if run.frames:
+        render.save_gif(out / "discharge.gif", [f for _, f in frames.frames], hexagonal)
+    if measured is None:
+        measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
+        measured["discharged_fraction"] = automaton.discharged / max(automaton.initial, 1)
+    rate = analysis.discharge_rate(table[:, 0], table[:, 1], automaton.initial)
+    cells = int(np.count_nonzero(silo.interior))
+    summary = {
+        "scenario": scenario.model_dump(),
+        "model": "voids",
+        "rule": automaton.rule.name,
+        "probabilities": automaton.rule.weights.tolist(),
+        "cells": cells,
+        "grid_shape": list(silo.interior.shape),
+        "initial": automaton.initial,
+        "discharged": automaton.discharged,
+        "in_silo": automaton.in_silo,
+        "created_by_dilatancy": automaton.created,
+        "mass_balance_ok": automaton.in_silo + automaton.discharged
+        == automaton.initial + automaton.created,
+        "steps": automaton.step,
+        "wall_time_s": wall,
+        "cell_updates_per_s": cells * automaton.step / wall if wall > 0 else None,
+        "discharge_rate_per_step": rate["rate"],
+        "discharge_rate_relative_spread": rate["relative_spread"],
+        "discharge_linearity_r2": rate["linearity_r2"],
+        "moved_fraction": {k: v for k, v in measured.items() if k != "discharged_fraction"},
+        "moved_fraction_at_discharged": measured["discharged_fraction"],
+        "flow_type": analysis.flow_type(measured),
+        "diffusion_length_m": automaton.rule.diffusion_length(),
+        "diffusion_length_cells": automaton.rule.diffusion_length() / silo.cell,
+        "patterns": written,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_jsonable))
+    return summary
+
+
+def _jsonable(value):
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+def run_scenario(scenario: Scenario, out: Path, progress: bool = False) -> dict:
+    """Prepare (validating everything), then run and write results into ``out``."""
+    prepared = prepare(scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    if scenario.automaton.model == "lattice_gas":
+        from mesolab.silo.lattice_gas import run_gas
+
+        return run_gas(prepared, scenario, out, progress)
+    return run_voids(prepared, scenario, out, progress)
