@@ -4,8 +4,7 @@ from scipy.spatial.distance import pdist
 
 from mesolab.config import validate
 from mesolab.errors import InputError
-from mesolab.specimen.aggregates import (AggregatesConfig, generate_aggregates,
-                                         place_aggregates)
+from mesolab.specimen.aggregates import AggregatesConfig, generate_aggregates, place_aggregates
 from mesolab.specimen.grading import measure
 
 
