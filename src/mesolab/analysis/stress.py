@@ -1,0 +1,165 @@
+"""Macroscopic strain and stress of a lattice specimen (Sect. 4.8).
+
+The model has no forces. Eq. 4.24 sums, over the beams that cross a section with unit
+normal n_A, each beam's strain projected on n_A times k_l E. mesolab reports a stress
+in Pa that is *mesh-consistent*:
+
+    raw     = sum_i k_l,i E_i eps_i |n_i . n_A| / sum_i k_l,i            (Eq. 4.24, Pa)
+    m       = sum_i k_l,i     eps_i |n_i . n_A| / sum_i k_l,i            (dimensionless)
+    sigma   = raw / lambda
+
+where the sums run over the beams that crossed the section initially (removed beams
+contribute zero), and ``lambda = dm/d(eps_macro)`` is the section's mean projected beam
+strain per unit macroscopic strain, fitted on the specimen's own elastic response before
+the first beam breaks (see :class:`StressCalibration`). For a one-phase specimen the
+elastic slope of sigma(eps) is therefore exactly the E given; for a multi-phase one it
+is the strain-weighted mean of the phases' moduli. lambda is geometric: it depends on
+the mesh and on the lateral contraction, not on E. Shear stress uses the same traction
+vector t = sum k_l E eps n sign(n . n_A) / sum k_l projected on the shear direction,
+with the affine normalisation lambda_s = sum k_l (n.e_s)^2 |n.n_A| / sum k_l (no
+calibration), so its slope is the lattice's shear stiffness in the units of E.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mesolab.loading.setups import Setup
+
+
+def crossing_beams(position: np.ndarray, node_a: np.ndarray, node_b: np.ndarray,
+                   point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Indices of beams whose end nodes lie on opposite sides of a plane."""
+    side_a = (position[node_a] - point) @ normal
+    side_b = (position[node_b] - point) @ normal
+    return np.flatnonzero(side_a * side_b < 0)
+
+
+@dataclass
+class Row:
+    """One recorded step: macroscopic strain, raw section stress, mean projected strain."""
+
+    step: int
+    strain: float
+    raw_stress: float
+    projected_strain: float
+    lateral_strain: float
+    broken_beams: int
+
+
+class SpecimenGauge:
+    """Measures a specimen under a :class:`Setup` (strain from the loaded faces)."""
+
+    def __init__(self, lattice, setup: Setup):
+        s = lattice.state
+        self.setup = setup
+        self.lattice = lattice
+        self.section = crossing_beams(s.position, s.node_a, s.node_b, setup.section_point,
+                                      setup.face_normal)
+        table = lattice.table
+        phase = s.phase[self.section]
+        self.k_l = table[phase, 0]
+        self.young = table[phase, 6]
+        self.k_sum = float(self.k_l.sum()) if len(self.section) else 1.0
+        direction = s.direction[self.section]
+        cos_n = direction @ setup.face_normal
+        cos_s = direction @ setup.load_direction
+        self.shear_norm = float(np.sum(self.k_l * cos_s**2 * np.abs(cos_n))) / self.k_sum
+        self.initial_gap = self._gap()
+        self.initial_lateral = [self._width(lo, hi, n) for lo, hi, n, _ in setup.lateral]
+
+    def _gap(self) -> float:
+        p = self.lattice.state.position
+        d = self.setup.load_direction
+        return float(p[self.setup.moving].mean(axis=0) @ d - p[self.setup.held].mean(axis=0) @ d)
+
+    def _width(self, low, high, normal) -> float:
+        p = self.lattice.state.position
+        return float(p[high].mean(axis=0) @ normal - p[low].mean(axis=0) @ normal)
+
+    def measure(self) -> Row:
+        s = self.lattice.state
+        strain_macro = (self._gap() - self.initial_gap) / self.setup.gauge_length
+        lateral = [(self._width(lo, hi, n) - w0) / w for (lo, hi, n, w), w0 in
+                   zip(self.setup.lateral, self.initial_lateral, strict=True)]
+        lateral_strain = float(np.mean(lateral)) if lateral else float("nan")
+        beams = self.section
+        alive = s.alive[beams]
+        strain = np.where(alive, (s.length[beams] - s.initial_length[beams])
+                          / s.initial_length[beams], 0.0)
+        direction = s.direction[beams]
+        cos_n = direction @ self.setup.face_normal
+        if self.setup.kind == "shear":
+            cos_s = direction @ self.setup.load_direction
+            raw = float(np.sum(self.k_l * self.young * strain * cos_s * np.sign(cos_n)))
+            projected = float(np.sum(self.k_l * strain * cos_s * np.sign(cos_n)))
+        else:
+            raw = float(np.sum(self.k_l * self.young * strain * np.abs(cos_n)))
+            projected = float(np.sum(self.k_l * strain * np.abs(cos_n)))
+        return Row(step=s.step, strain=strain_macro, raw_stress=raw / self.k_sum,
+                   projected_strain=projected / self.k_sum, lateral_strain=lateral_strain,
+                   broken_beams=int(s.n_beams - np.count_nonzero(s.alive)))
+
+
+class StressCalibration:
+    """The factor lambda of the module docstring, fitted on the elastic response.
+
+    Rows are used while the macroscopic strain is below ``strain_limit`` (an eighth of
+    the smallest eps_min in the runner: well inside the linear part even for concrete,
+    whose bond beams start breaking first); the first half of those rows is skipped
+    while the deformation wave crosses the specimen; then lambda is frozen. A stray
+    early beam removal (a tiny beam at a notch tip) does not stop the calibration.
+    """
+
+    def __init__(self, kind: str, strain_limit: float, shear_norm: float):
+        self.kind = kind
+        self.strain_limit = strain_limit
+        self.shear_norm = shear_norm
+        self.strains: list[float] = []
+        self.projected: list[float] = []
+        self.frozen = False
+        self.factor = float("nan")
+
+    def update(self, row: Row) -> None:
+        if self.kind == "shear":
+            self.factor = self.shear_norm if self.shear_norm > 0 else 1.0
+            self.frozen = True
+            return
+        if self.frozen:
+            return
+        if abs(row.strain) > self.strain_limit:
+            self.frozen = True
+            return
+        if row.strain != 0.0:
+            self.strains.append(row.strain)
+            self.projected.append(row.projected_strain)
+            self.factor = self._fit()
+
+    def _fit(self) -> float:
+        x = np.asarray(self.strains)
+        y = np.asarray(self.projected)
+        if len(x) == 1:
+            return float(y[0] / x[0])
+        # skip the first half: the deformation wave is still crossing the specimen
+        half = len(x) // 2
+        x, y = x[half:], y[half:]
+        if len(x) < 2 or np.ptp(x) == 0:
+            return float(y[-1] / x[-1])
+        slope = np.polyfit(x, y, 1)[0]
+        return float(slope) if slope != 0 else float(y[-1] / x[-1])
+
+    def stress(self, raw_stress: float) -> float:
+        factor = self.factor if np.isfinite(self.factor) and self.factor > 0 else 1.0
+        return raw_stress / factor
+
+    def state(self) -> dict:
+        return {"strains": list(self.strains), "projected": list(self.projected),
+                "frozen": self.frozen, "factor": self.factor}
+
+    def restore(self, data: dict) -> None:
+        self.strains = list(data["strains"])
+        self.projected = list(data["projected"])
+        self.frozen = bool(data["frozen"])
+        self.factor = float(data["factor"])

@@ -1,0 +1,249 @@
+"""Compiled per-element passes of the 2D Lattice Geometrical Model (Sect. 4.2-4.3).
+
+One step is four parallel passes, each in gather form (every element writes only its
+own slots), so results are bit-identical for any number of threads:
+
+1. springs, grouped by the node they sit at: bending angle per beam end (Eq. 4.7);
+2. beams: fracture check (Eq. 4.12) and the deformation terms D and B (Eq. 4.6, 4.8);
+3. nodes: the averages of Eq. 4.10 over live beams, then boundary conditions;
+4. beams: new length, direction and last-step translation W and rotation R (Eq. 4.11,
+   4.13, 4.14).
+
+In 2D every flexural spring's plane normal is +-z, so the quaternion product of
+Eq. 4.15 is a sum of signed angles about z; the signed angle from ``atan2`` replaces the
+original's flip tracking of the plane normal (it is continuous through +-pi).
+Direction vectors point from node A to node B.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import prange
+
+# Columns of the material table (see mesolab.lattice.material.TABLE_COLUMNS).
+K_L, K_B_TENSION, K_B_COMPRESSION, K_T, EPS_MIN, EPS_MAX, YOUNG = range(7)
+# Boundary group modes.
+ALONG_AXIS, FULL_VECTOR, ROTATION = 0, 1, 2
+
+
+@numba.njit(cache=True, inline="always")
+def wrap_angle(angle):
+    """Wrap an angle to (-pi, pi]."""
+    while angle > math.pi:
+        angle -= 2.0 * math.pi
+    while angle <= -math.pi:
+        angle += 2.0 * math.pi
+    return angle
+
+
+@numba.njit(cache=True, inline="always")
+def bending_stiffness(table, phase, strain):
+    """k_b depending on beam strain (Fig. 5.13): compression value below -eps_min/3,
+    tension value above +eps_min/3, linear in between."""
+    tension = table[phase, K_B_TENSION]
+    compression = table[phase, K_B_COMPRESSION]
+    limit = table[phase, EPS_MIN] / 3.0
+    if strain <= -limit:
+        return compression
+    if strain >= limit:
+        return tension
+    return 0.5 * (tension + compression) + 0.5 * (tension - compression) * strain / limit
+
+
+@numba.njit(cache=True, parallel=True)
+def spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, node_b,
+                direction, alive, live_degree, bend_end):
+    """Sum of bending-angle corrections Delta alpha / b_sum at each beam end (Eq. 4.7)."""
+    for node in prange(node_indptr.shape[0] - 1):
+        start = node_indptr[node]
+        stop = node_indptr[node + 1]
+        for p in range(start, stop):
+            beam = node_beams[p]
+            bend_end[beam, 0 if node_a[beam] == node else 1] = 0.0
+        spring = spring_indptr[node]
+        for p in range(start, stop):
+            c = node_beams[p]
+            end_c = 0 if node_a[c] == node else 1
+            for q in range(p + 1, stop):
+                d = node_beams[q]
+                if alive[c] and alive[d]:
+                    cx = direction[c, 0]
+                    cy = direction[c, 1]
+                    dx = direction[d, 0]
+                    dy = direction[d, 1]
+                    angle = math.atan2(cx * dy - cy * dx, cx * dx + cy * dy)
+                    delta = wrap_angle(angle - spring_angle0[spring])
+                    count_c = live_degree[node_a[c]] + live_degree[node_b[c]] - 2
+                    count_d = live_degree[node_a[d]] + live_degree[node_b[d]] - 2
+                    end_d = 0 if node_a[d] == node else 1
+                    bend_end[c, end_c] += delta / count_c
+                    bend_end[d, end_d] -= delta / count_d
+                spring += 1
+
+
+@numba.njit(cache=True, parallel=True)
+def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction, alive,
+              phase, table, live_degree, bend_end, align, weight, broken_step):
+    """Fracture check, then longitudinal D and bending B terms of each beam (Eq. 4.6-4.12).
+
+    ``align[i]`` is the weighted deformation displacement of end B; end A gets minus it.
+    """
+    for i in prange(node_a.shape[0]):
+        if not alive[i]:
+            continue
+        d0 = initial_length[i]
+        d = length[i]
+        strain = (d - d0) / d0
+        m = phase[i]
+        if fracture and (strain > table[m, EPS_MIN] or strain < -table[m, EPS_MAX]):
+            alive[i] = False
+            broken_step[i] = step
+            continue
+        nx = direction[i, 0]
+        ny = direction[i, 1]
+        k_l = table[m, K_L]
+        ax = -(d - d0) * nx * k_l
+        ay = -(d - d0) * ny * k_l
+        total = k_l
+        if live_degree[node_a[i]] + live_degree[node_b[i]] > 2:
+            k_b = bending_stiffness(table, m, strain)
+            phi = bend_end[i, 0] + bend_end[i, 1]
+            cos_phi = math.cos(phi)
+            sin_phi = math.sin(phi)
+            vx = d * nx
+            vy = d * ny
+            ax += (cos_phi * vx - sin_phi * vy - vx) * k_b
+            ay += (sin_phi * vx + cos_phi * vy - vy) * k_b
+            total += k_b
+        align[i, 0] = ax / d0
+        align[i, 1] = ay / d0
+        weight[i] = total / d0
+
+
+@numba.njit(cache=True, parallel=True)
+def node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align, weight,
+              node_group, group_mode, group_vector, group_axis, group_centre, group_angle,
+              position, displacement, live_degree):
+    """Move every node by the averages of Eq. 4.10, then apply boundary conditions."""
+    for node in prange(node_indptr.shape[0] - 1):
+        count = 0
+        inc_x = 0.0
+        inc_y = 0.0
+        al_x = 0.0
+        al_y = 0.0
+        total = 0.0
+        for p in range(node_indptr[node], node_indptr[node + 1]):
+            i = node_beams[p]
+            if not alive[i]:
+                continue
+            sign = -1.0 if node_a[i] == node else 1.0
+            count += 1
+            inc_x += translation[i, 0] + sign * rotation[i, 0]
+            inc_y += translation[i, 1] + sign * rotation[i, 1]
+            al_x += sign * align[i, 0]
+            al_y += sign * align[i, 1]
+            total += weight[i]
+        live_degree[node] = count
+        move_x = 0.0
+        move_y = 0.0
+        if count > 0:
+            move_x = inc_x / count + al_x / total
+            move_y = inc_y / count + al_y / total
+        g = node_group[node]
+        if g >= 0:
+            mode = group_mode[g]
+            if mode == ALONG_AXIS:  # smooth edge: only the loaded direction is imposed
+                ex = group_axis[g, 0]
+                ey = group_axis[g, 1]
+                along = (group_vector[g, 0] - move_x) * ex + (group_vector[g, 1] - move_y) * ey
+                move_x += along * ex
+                move_y += along * ey
+            elif mode == FULL_VECTOR:  # rough edge: all directions imposed
+                move_x = group_vector[g, 0]
+                move_y = group_vector[g, 1]
+            else:  # rotation about the group centre (z axis in 2D)
+                rx = position[node, 0] - group_centre[g, 0]
+                ry = position[node, 1] - group_centre[g, 1]
+                c = math.cos(group_angle[g])
+                s = math.sin(group_angle[g])
+                move_x = c * rx - s * ry - rx + group_vector[g, 0]
+                move_y = s * rx + c * ry - ry + group_vector[g, 1]
+        position[node, 0] += move_x
+        position[node, 1] += move_y
+        displacement[node, 0] = move_x
+        displacement[node, 1] = move_y
+
+
+@numba.njit(cache=True, parallel=True)
+def geometry_pass(node_a, node_b, position, displacement, alive, length, direction,
+                  translation, rotation):
+    """New length and direction; W (Eq. 4.13) and R (Eq. 4.14) for the next step."""
+    for i in prange(node_a.shape[0]):
+        if not alive[i]:
+            continue
+        a = node_a[i]
+        b = node_b[i]
+        vx = position[b, 0] - position[a, 0]
+        vy = position[b, 1] - position[a, 1]
+        d = math.sqrt(vx * vx + vy * vy)
+        nx = vx / d
+        ny = vy / d
+        ox = direction[i, 0]
+        oy = direction[i, 1]
+        turn = math.atan2(ox * ny - oy * nx, ox * nx + oy * ny)
+        hx = 0.5 * d * nx
+        hy = 0.5 * d * ny
+        c = math.cos(turn)
+        s = math.sin(turn)
+        rotation[i, 0] = c * hx - s * hy - hx
+        rotation[i, 1] = s * hx + c * hy - hy
+        translation[i, 0] = 0.5 * (displacement[a, 0] + displacement[b, 0])
+        translation[i, 1] = 0.5 * (displacement[a, 1] + displacement[b, 1])
+        length[i] = d
+        direction[i, 0] = nx
+        direction[i, 1] = ny
+
+
+@numba.njit(cache=True)
+def run_steps(n_steps, first_step, fracture, node_indptr, node_beams, spring_indptr,
+              spring_angle0, node_a, node_b, initial_length, length, direction, translation,
+              rotation, alive, phase, table, live_degree, bend_end, align, weight,
+              broken_step, node_group, group_mode, group_vector, group_axis, group_centre,
+              group_angle, position, displacement):
+    """Advance the 2D lattice by ``n_steps`` steps inside compiled code."""
+    for k in range(n_steps):
+        spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, node_b,
+                    direction, alive, live_degree, bend_end)
+        beam_pass(first_step + k, fracture, node_a, node_b, initial_length, length,
+                  direction, alive, phase, table, live_degree, bend_end, align, weight,
+                  broken_step)
+        node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align,
+                  weight, node_group, group_mode, group_vector, group_axis, group_centre,
+                  group_angle, position, displacement, live_degree)
+        geometry_pass(node_a, node_b, position, displacement, alive, length, direction,
+                      translation, rotation)
+
+
+@numba.njit(cache=True)
+def initial_spring_angles(node_indptr, node_beams, node_a, direction):
+    """Signed initial angle of every spring (beam pair at a node), in node-major order."""
+    n_nodes = node_indptr.shape[0] - 1
+    indptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    for node in range(n_nodes):
+        degree = node_indptr[node + 1] - node_indptr[node]
+        indptr[node + 1] = indptr[node] + degree * (degree - 1) // 2
+    angle0 = np.empty(indptr[n_nodes])
+    for node in range(n_nodes):
+        spring = indptr[node]
+        for p in range(node_indptr[node], node_indptr[node + 1]):
+            c = node_beams[p]
+            for q in range(p + 1, node_indptr[node + 1]):
+                d = node_beams[q]
+                angle0[spring] = math.atan2(
+                    direction[c, 0] * direction[d, 1] - direction[c, 1] * direction[d, 0],
+                    direction[c, 0] * direction[d, 0] + direction[c, 1] * direction[d, 1])
+                spring += 1
+    return indptr, angle0

@@ -1,0 +1,75 @@
+"""``mesolab demo`` and ``mesolab run``: lattice scenarios from the command line."""
+
+from __future__ import annotations
+
+import argparse
+from importlib import resources
+from pathlib import Path
+
+from mesolab.config import read_toml
+from mesolab.lattice.scenario import load_scenario, parse_scenario
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file (TOML)")
+    _add_output_arguments(parser, default=None)
+
+
+def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
+    _add_output_arguments(parser, default="mesolab-demo")
+
+
+def _add_output_arguments(parser: argparse.ArgumentParser, default: str | None) -> None:
+    parser.add_argument("--out", default=default, metavar="DIR",
+                        help="output folder" + (f" (default: {default})" if default else
+                                                " (default: runs/<scenario name>)"))
+    parser.add_argument("--resume", action="store_true",
+                        help="continue an interrupted run from DIR/checkpoint.npz")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace results already in DIR")
+
+
+def demo_scenario_path() -> Path:
+    return Path(str(resources.files("mesolab") / "data" / "demo.toml"))
+
+
+def _execute(scenario, out: Path, args) -> int:
+    from mesolab.lattice.runner import LatticeRun, prepare_output
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    prepare_output(out, resume=args.resume, overwrite=args.overwrite)
+    specimen, materials, phase = materials_and_phases(scenario)
+    run = LatticeRun(scenario, out, quiet=args.quiet, materials=materials, phase=phase,
+                     specimen=specimen)
+    s = run.state
+    if not args.quiet:
+        print(f"mesolab: {s.dimension}D {scenario.loading.test}, {s.n_nodes} nodes, "
+              f"{s.n_beams} beams, {s.n_springs} springs, step {run.increment:.3g} "
+              f"-> {out}")
+    summary = run.run(resume=args.resume)
+    if not args.quiet:
+        print(f"mesolab: stopped ({summary['stop_reason']}) after {summary['steps']} steps "
+              f"in {summary['wall_time_s']:.1f} s; peak stress "
+              f"{summary['peak_stress'] / 1e6:.3f} MPa at strain "
+              f"{summary['strain_at_peak']:.3g}, {summary['broken_beams']} beams removed")
+        print(f"mesolab: pictures: {out / 'curve.png'} and {out / 'cracks.png'}; "
+              f"ParaView: {out}/lattice_*.vtu; numbers: {out / 'summary.json'}")
+    return 0
+
+
+def run_scenario(args) -> int:
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
+    return _execute(scenario, out, args)
+
+
+def run_demo(args) -> int:
+    scenario = parse_scenario(read_toml(demo_scenario_path()))
+    out = Path(args.out)
+    if not args.resume and not args.overwrite and args.out == "mesolab-demo":
+        # the default folder: never refuse, pick the next free one
+        base, k = out, 1
+        while (out / "summary.json").exists() or (out / "checkpoint.npz").exists():
+            k += 1
+            out = Path(f"{base}-{k}")
+    return _execute(scenario, out, args)

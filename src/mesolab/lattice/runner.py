@@ -1,0 +1,301 @@
+"""Running a lattice scenario to failure, with outputs, progress and checkpoints.
+
+The loop advances the model in chunks of ``output.every`` steps inside compiled code;
+between chunks it records a curve row, the newly broken beams, VTK snapshots and, every
+``output.checkpoint_seconds``, a checkpoint from which ``resume=True`` continues exactly
+(the same final files as an uninterrupted run). Ctrl-C or SIGTERM writes a checkpoint
+before stopping.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from mesolab.analysis.stress import Row, SpecimenGauge, StressCalibration
+from mesolab.errors import InputError
+from mesolab.lattice.model import Lattice
+from mesolab.lattice.scenario import Scenario, step_size
+from mesolab.lattice.state import LatticeState, build_state
+from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
+from mesolab.record import plots
+from mesolab.record.files import save_npz, write_csv, write_json
+from mesolab.record.vtk import write_snapshot
+from mesolab.specimen.build import build_specimen
+
+CURVE_HEADER = ("step", "strain", "stress", "lateral_strain", "broken_beams")
+BROKEN_HEADER = ("step", "beam", "x", "y", "z", "phase", "strain")
+RESULT_FILES = ("summary.json", "curve.csv", "broken.csv", "checkpoint.npz")
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised by the SIGTERM handler so that a killed run writes its checkpoint."""
+
+
+def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
+    """Check the output folder before anything is written to it."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    existing = [name for name in RESULT_FILES if (out / name).exists()]
+    if resume:
+        if not (out / "checkpoint.npz").exists():
+            raise InputError(f"--resume needs {str(out / 'checkpoint.npz')!r}, which does "
+                             "not exist (run without --resume first)")
+    elif existing and not overwrite:
+        raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
+                         "--resume to continue that run, --overwrite, or another folder")
+    out.mkdir(parents=True, exist_ok=True)
+
+
+class LatticeRun:
+    """One lattice scenario run into one output folder."""
+
+    def __init__(self, scenario: Scenario, out: Path, quiet: bool = False,
+                 materials=None, phase=None, specimen=None):
+        self.scenario = scenario
+        self.out = Path(out)
+        self.quiet = quiet
+        spec = scenario.specimen
+        self.specimen = specimen if specimen is not None else build_specimen(spec)
+        self.materials = list(materials) if materials is not None else [scenario.material]
+        eps_min = min(m.eps_min for m in self.materials)
+        self.increment = step_size(scenario, eps_min)
+        dtype = np.float32 if spec.precision == "float32" else np.float64
+        phase = phase if phase is not None else self.specimen.phase
+        position = self.specimen.position
+        axis = scenario.loading.resolved_axis(spec.dimension)
+        self.setup = build_setup(scenario.loading.test, position, self.specimen.size, axis,
+                                 scenario.loading.edges, self.increment, spec.cell)
+        if spec.rotation is not None and spec.rotation.angle != 0.0:
+            matrix = rotation_matrix(spec.dimension, spec.rotation.axis, spec.rotation.angle)
+            position = position @ matrix.T
+            self.setup = rotate_setup(self.setup, matrix)
+        self.state = build_state(position, self.specimen.beams, phase, dtype=dtype)
+        self.initial_position = self.state.position.copy()
+        self.lattice = Lattice(self.state, self.materials, self.setup.boundary,
+                               fracture=scenario.loading.fracture)
+        self.gauge = SpecimenGauge(self.lattice, self.setup)
+        self.calibration = StressCalibration(scenario.loading.test, eps_min / 8.0,
+                                             self.gauge.shear_norm)
+        self.rows: list[Row] = []
+        self.broken_rows: list[tuple] = []
+        self.wall_time = 0.0
+        self.sign = -1.0 if scenario.loading.test == "compression" else 1.0
+
+    # -- checkpoints ----------------------------------------------------------------
+    def _echo(self) -> str:
+        return json.dumps(self.scenario.model_dump(mode="json"), sort_keys=True)
+
+    def save_checkpoint(self) -> None:
+        arrays = self.state.arrays()
+        arrays.update(self.lattice.boundary.arrays())
+        arrays["rows"] = np.array([[r.step, r.strain, r.raw_stress, r.projected_strain,
+                                    r.lateral_strain, r.broken_beams] for r in self.rows],
+                                  dtype=np.float64).reshape(-1, 6)
+        arrays["broken_rows"] = np.array(self.broken_rows, dtype=np.float64).reshape(-1, 7)
+        arrays["meta"] = np.array(json.dumps({
+            "step": self.state.step, "wall_time": self.wall_time, "scenario": self._echo(),
+            "calibration": self.calibration.state(), "dimension": self.state.dimension}))
+        save_npz(self.out / "checkpoint.npz", arrays)
+
+    def load_checkpoint(self) -> None:
+        with np.load(self.out / "checkpoint.npz") as data:
+            arrays = {k: data[k] for k in data.files}
+        meta = json.loads(str(arrays.pop("meta")))
+        if meta["scenario"] != self._echo():
+            raise InputError(f"{str(self.out / 'checkpoint.npz')!r} was written by a "
+                             "different scenario; resume with the same file")
+        rows = arrays.pop("rows")
+        broken = arrays.pop("broken_rows")
+        boundary = {k: arrays.pop(k) for k in list(arrays) if k.startswith("boundary_")}
+        restored = LatticeState.from_arrays(arrays, meta["dimension"], meta["step"])
+        for name, value in restored.arrays().items():
+            target = self.state.arrays()[name]
+            target[...] = value
+        self.state.step = restored.step
+        self.lattice.boundary.vector[...] = boundary["boundary_vector"]
+        self.rows = [Row(int(r[0]), r[1], r[2], r[3], r[4], int(r[5])) for r in rows]
+        self.broken_rows = [(int(r[0]), int(r[1]), r[2], r[3], r[4], int(r[5]), r[6])
+                            for r in broken]
+        self.calibration.restore(meta["calibration"])
+        self.wall_time = float(meta["wall_time"])
+
+    # -- recording ------------------------------------------------------------------
+    def stresses(self) -> np.ndarray:
+        return np.array([self.calibration.stress(r.raw_stress) for r in self.rows])
+
+    def _record(self, previous_step: int) -> Row:
+        row = self.gauge.measure()
+        self.calibration.update(row)
+        self.rows.append(row)
+        s = self.state
+        newly = np.flatnonzero(s.broken_step >= previous_step)
+        newly = newly[np.argsort(s.broken_step[newly], kind="stable")]
+        if len(newly):
+            centre = 0.5 * (s.position[s.node_a[newly]] + s.position[s.node_b[newly]])
+            if centre.shape[1] == 2:
+                centre = np.column_stack((centre, np.zeros(len(newly))))
+            strain = (s.length[newly] - s.initial_length[newly]) / s.initial_length[newly]
+            for k, beam in enumerate(newly):
+                self.broken_rows.append((int(s.broken_step[beam]), int(beam),
+                                         float(centre[k, 0]), float(centre[k, 1]),
+                                         float(centre[k, 2]), int(s.phase[beam]),
+                                         float(strain[k])))
+        return row
+
+    def write_tables(self) -> None:
+        stress = self.stresses()
+        write_csv(self.out / "curve.csv", CURVE_HEADER,
+                  ((r.step, r.strain, float(stress[k]), r.lateral_strain, r.broken_beams)
+                   for k, r in enumerate(self.rows)))
+        write_csv(self.out / "broken.csv", BROKEN_HEADER, self.broken_rows)
+
+    def write_vtk(self) -> None:
+        s = self.state
+        write_snapshot(self.out / f"lattice_{s.step:06d}.vtu", s.position,
+                       self.initial_position, s.node_a, s.node_b, self.lattice.strain(),
+                       s.phase, s.alive)
+
+    # -- the loop ---------------------------------------------------------------------
+    def _should_stop(self) -> str | None:
+        loading = self.scenario.loading
+        if self.state.step >= loading.max_steps:
+            return "max_steps"
+        row = self.rows[-1]
+        if abs(row.strain) >= loading.max_strain:
+            return "max_strain"
+        stress = self.sign * self.stresses()
+        peak = int(np.argmax(stress))
+        if (row.broken_beams > 0 and peak < len(stress) - 1 and stress[peak] > 0
+                and stress[-1] < loading.stop_at_fraction_of_peak * stress[peak]):
+            return "stress_below_fraction_of_peak"
+        if np.count_nonzero(self.state.alive) == 0:
+            return "no_beams_left"
+        return None
+
+    def run(self, resume: bool = False) -> dict:
+        """Run to a stop rule; returns the summary (also written to summary.json)."""
+        if resume:
+            self.load_checkpoint()
+        else:
+            self.rows.append(self.gauge.measure())
+            self.write_vtk()
+        every = self.scenario.output.every
+        vtk_every = self.scenario.output.vtk_every
+        loading = self.scenario.loading
+        expected = min(loading.max_steps,
+                       int(np.ceil(loading.max_strain * self.setup.gauge_length
+                                   / max(self.increment, 1e-300))))
+        if loading.test == "torsion":
+            expected = loading.max_steps
+        bar = tqdm(total=expected, initial=min(self.state.step, expected), unit="step",
+                   disable=self.quiet or not sys.stderr.isatty(), dynamic_ncols=True,
+                   desc="lattice")
+        previous_handler = signal.getsignal(signal.SIGTERM)
+
+        def on_term(signum, frame):
+            raise Interrupted()
+
+        with contextlib.suppress(ValueError):  # not in the main thread
+            signal.signal(signal.SIGTERM, on_term)
+        reason = self._should_stop() if len(self.rows) > 1 else None
+        last_checkpoint = time.perf_counter()
+        started = time.perf_counter()
+        wall_before = self.wall_time
+        try:
+            while reason is None:
+                chunk = every - self.state.step % every
+                chunk = min(chunk, loading.max_steps - self.state.step)
+                if vtk_every:
+                    chunk = min(chunk, vtk_every - self.state.step % vtk_every)
+                before = self.state.step
+                self.lattice.advance(chunk)
+                row = self._record(before)
+                bar.update(min(chunk, max(0, expected - bar.n)))
+                bar.set_postfix(stress=f"{self.calibration.stress(row.raw_stress)/1e6:.3g} MPa",
+                                broken=row.broken_beams, refresh=False)
+                if vtk_every and self.state.step % vtk_every == 0:
+                    self.write_vtk()
+                self.wall_time = wall_before + time.perf_counter() - started
+                if time.perf_counter() - last_checkpoint > self.scenario.output.checkpoint_seconds:
+                    self.write_tables()
+                    self.save_checkpoint()
+                    last_checkpoint = time.perf_counter()
+                reason = self._should_stop()
+        except KeyboardInterrupt:
+            self.wall_time = wall_before + time.perf_counter() - started
+            self.write_tables()
+            self.save_checkpoint()
+            raise
+        finally:
+            bar.close()
+            with contextlib.suppress(ValueError, TypeError):
+                signal.signal(signal.SIGTERM, previous_handler)
+        self.wall_time = wall_before + time.perf_counter() - started
+        if not (vtk_every and self.state.step % vtk_every == 0):
+            self.write_vtk()
+        self.write_tables()
+        self.save_checkpoint()
+        summary = self.summary(reason)
+        write_json(self.out / "summary.json", summary)
+        self.write_plots()
+        return summary
+
+    def elastic_rows(self) -> np.ndarray:
+        """Rows used for elastic fits: the stress calibration's window (second half)."""
+        limit = self.calibration.strain_limit
+        before = [k for k, r in enumerate(self.rows) if 0 < abs(r.strain) <= limit]
+        return np.asarray(before[len(before) // 2:], dtype=int)
+
+    def summary(self, reason: str | None) -> dict:
+        stress = self.stresses()
+        strain = np.array([r.strain for r in self.rows])
+        lateral = np.array([r.lateral_strain for r in self.rows])
+        peak = int(np.argmax(self.sign * stress))
+        elastic = self.elastic_rows()
+        young = poisson = float("nan")
+        if len(elastic) >= 2 and np.ptp(strain[elastic]) > 0:
+            young = float(np.polyfit(strain[elastic], stress[elastic], 1)[0])
+            if self.setup.lateral and np.all(np.isfinite(lateral[elastic])):
+                poisson = float(-np.polyfit(strain[elastic], lateral[elastic], 1)[0])
+        s = self.state
+        steps = s.step
+        return {
+            "scenario": self.scenario.model_dump(mode="json"),
+            "test": self.scenario.loading.test,
+            "peak_stress": float(stress[peak]),
+            "strain_at_peak": float(strain[peak]),
+            "young_modulus": young,
+            "poisson_ratio": poisson if self.scenario.loading.test != "shear" else float("nan"),
+            "nodes": s.n_nodes,
+            "beams": s.n_beams,
+            "springs": s.n_springs,
+            "broken_beams": int(s.n_beams - np.count_nonzero(s.alive)),
+            "steps": steps,
+            "step_size": self.increment,
+            "stop_reason": reason,
+            "wall_time_s": self.wall_time,
+            "element_updates_per_second": (steps * (s.n_beams + s.n_springs) / self.wall_time
+                                           if self.wall_time > 0 else float("nan")),
+            "state_bytes": s.nbytes(),
+            "bytes_per_beam": s.nbytes() / s.n_beams,
+            "stress_scale_lambda": self.calibration.factor,
+            "dimension": s.dimension,
+        }
+
+    def write_plots(self) -> None:
+        strain = [r.strain for r in self.rows]
+        title = f"{self.scenario.specimen.dimension}D {self.scenario.loading.test}"
+        ylabel = "shear stress [MPa]" if self.scenario.loading.test == "shear" else "stress [MPa]"
+        plots.plot_curve(self.out / "curve.png", strain, self.stresses(), title, ylabel=ylabel)
+        s = self.state
+        plots.plot_cracks(self.out / "cracks.png", s.position, s.node_a, s.node_b, s.phase,
+                          s.alive, s.broken_step, title)

@@ -1,0 +1,52 @@
+"""Writing result files so that an interruption never leaves a corrupt one.
+
+Every file is written to a temporary name in the same folder and renamed over the
+target (atomic on POSIX), so a reader sees either the old or the new content.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text)
+    os.replace(temporary, path)
+
+
+def write_json(path: Path, data: dict) -> None:
+    def default(value):
+        if isinstance(value, np.generic):
+            return value.item()
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+    atomic_write_text(path, json.dumps(data, indent=2, default=default,
+                                       allow_nan=True) + "\n")
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence]) -> None:
+    path = Path(path)
+    temporary = path.with_name(f".{path.name}.tmp")
+    with temporary.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
+    os.replace(temporary, path)
+
+
+def save_npz(path: Path, arrays: dict) -> None:
+    path = Path(path)
+    temporary = path.with_name(f".{path.stem}.tmp.npz")
+    np.savez(temporary, **arrays)
+    os.replace(temporary, path)

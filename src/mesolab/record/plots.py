@@ -1,0 +1,68 @@
+"""PNG figures of a lattice run: the stress-strain curve and the crack pattern."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+PHASE_COLOURS = ("0.75", "#8c6d31", "#d6a21e", "0.5", "0.4")
+
+
+def plot_curve(path: Path, strain, stress, title: str, xlabel: str = "strain [-]",
+               ylabel: str = "stress [MPa]", scale: float = 1e-6) -> None:
+    """Stress-strain (or force-deflection) curve."""
+    figure, axes = plt.subplots(figsize=(6, 4.2), dpi=120)
+    axes.plot(np.asarray(strain), np.asarray(stress) * scale, color="tab:blue", lw=1.4)
+    axes.set_xlabel(xlabel)
+    axes.set_ylabel(ylabel)
+    axes.set_title(title)
+    axes.grid(alpha=0.3)
+    axes.axhline(0, color="0.3", lw=0.6)
+    figure.tight_layout()
+    figure.savefig(path)
+    plt.close(figure)
+
+
+def plot_cracks(path: Path, position: np.ndarray, node_a, node_b, phase, alive,
+                broken_step, title: str) -> None:
+    """Specimen with its phases and removed beams (2D: the lattice; 3D: projections)."""
+    broken = ~np.asarray(alive)
+    if position.shape[1] == 2:
+        figure, axes = plt.subplots(figsize=(7, 7), dpi=130)
+        segments = np.stack((position[node_a], position[node_b]), axis=1)
+        colours = np.array([PHASE_COLOURS[min(p, len(PHASE_COLOURS) - 1)] for p in range(5)])
+        live = ~broken
+        axes.add_collection(LineCollection(segments[live], colors=colours[phase[live]],
+                                           linewidths=0.25))
+        if broken.any():
+            axes.add_collection(LineCollection(segments[broken], colors="red",
+                                               linewidths=1.2))
+        axes.set_aspect("equal")
+        axes.autoscale()
+        axes.set_xlabel("x [m]")
+        axes.set_ylabel("y [m]")
+        axes.set_title(f"{title}\n{int(broken.sum())} removed beams (red)")
+    else:
+        figure, all_axes = plt.subplots(1, 3, figsize=(13, 4.6), dpi=120)
+        centre = 0.5 * (position[node_a] + position[node_b])
+        lower, upper = position.min(axis=0), position.max(axis=0)
+        for axes, (i, j) in zip(all_axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+            axes.set_xlim(lower[i], upper[i])
+            axes.set_ylim(lower[j], upper[j])
+            if broken.any():
+                points = axes.scatter(centre[broken, i], centre[broken, j], s=2,
+                                      c=broken_step[broken], cmap="inferno_r")
+            axes.set_aspect("equal")
+            axes.set_xlabel(f"{'xyz'[i]} [m]")
+            axes.set_ylabel(f"{'xyz'[j]} [m]")
+        if broken.any():
+            figure.colorbar(points, ax=all_axes, label="step of removal", shrink=0.8)
+        figure.suptitle(f"{title}: {int(broken.sum())} removed beams, projected")
+    figure.savefig(path)
+    plt.close(figure)

@@ -1,0 +1,152 @@
+"""Building a lattice specimen from its description (Sect. 4.5).
+
+:class:`SpecimenConfig` is the ``[specimen]`` table of a scenario file;
+:func:`build_specimen` turns it into node positions and beams.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from mesolab.config import Strict
+from mesolab.errors import InputError
+from mesolab.specimen.beams import delaunay_beams, proximity_beams
+from mesolab.specimen.grid import random_points
+from mesolab.specimen.shapes import drop_orphan_nodes, remove_beams_in_boxes
+
+#: Delaunay edges longer than this many cells are dropped (slivers on flat faces).
+DELAUNAY_MAX_LENGTH = 3.0
+
+
+class Notch(Strict):
+    """A rectangular notch cut from a face of the specimen.
+
+    The anchor (x, y[, z]) lies on a face; the notch goes ``depth`` m into the specimen
+    perpendicular to that face and is ``width`` m wide, centred on the anchor, along
+    ``width_axis`` (default: 2D the other in-plane axis; 3D z for notches on x or y
+    faces and x for notches on z faces). In 3D it runs through the whole specimen along
+    the remaining axis unless ``length`` (m, centred on the anchor) is given.
+    """
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float | None = None
+    width: float = Field(gt=0)
+    depth: float = Field(gt=0)
+    length: float | None = Field(None, gt=0)
+    width_axis: Literal["x", "y", "z"] | None = None
+
+
+class Rotation(Strict):
+    """Rotation of the generated specimen and its loading frame (objectivity checks)."""
+
+    axis: list[float] = Field(default_factory=lambda: [0.0, 0.0, 1.0], min_length=3,
+                              max_length=3)
+    angle: float = 0.0  # degrees
+
+
+class SpecimenConfig(Strict):
+    """The ``[specimen]`` table: geometry and mesh of the lattice (Table 4.5)."""
+
+    dimension: Literal[2, 3] = 2
+    size: list[float] = Field(default_factory=lambda: [0.1, 0.1], min_length=2, max_length=3)
+    cell: float = Field(0.001, gt=0)
+    irregularity: float = Field(0.6, ge=0, le=2)
+    mesh: Literal["delaunay", "grid"] = "delaunay"
+    r_max: float = Field(1.9, gt=1.0, le=4.0)
+    min_angle: float = Field(20.0, ge=0, lt=90)
+    notches: list[Notch] = Field(default_factory=list)
+    seed: int = Field(1, ge=0)
+    rotation: Rotation | None = None
+    precision: Literal["float64", "float32"] = "float64"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SpecimenConfig:
+        if len(self.size) != self.dimension:
+            raise ValueError(f"size must have {self.dimension} entries for dimension "
+                             f"{self.dimension}")
+        if any(v <= 0 for v in self.size):
+            raise ValueError("size must be > 0 m in every direction")
+        if min(self.size) < 2 * self.cell:
+            raise ValueError(f"cell {self.cell} m must be at most half the smallest side")
+        return self
+
+
+@dataclass
+class Specimen:
+    """Nodes and beams of a lattice specimen in its own frame (box ``[0, size]``)."""
+
+    position: np.ndarray  # (N, dim), m
+    beams: np.ndarray  # (B, 2) int32
+    size: tuple
+    cell: float
+    phase: np.ndarray | None = None
+
+    @property
+    def dimension(self) -> int:
+        return self.position.shape[1]
+
+
+def notch_box(notch: Notch, index: int, size) -> tuple[np.ndarray, np.ndarray]:
+    """The notch as an axis-aligned box (lower, upper corners), m."""
+    dimension = len(size)
+    size = np.asarray(size, float)
+    anchor = np.array([notch.x, notch.y] + ([notch.z if notch.z is not None else 0.0]
+                                            if dimension == 3 else []))
+    key = f"specimen.notches[{index}]"
+    scale = 1e-9 * float(size.max())
+    on_face = [(k, side) for k in range(dimension) for side in (0, 1)
+               if abs(anchor[k] - side * size[k]) <= scale]
+    if not on_face or np.any(anchor < -scale) or np.any(anchor > size + scale):
+        raise InputError(f"{key} anchor {anchor.tolist()} must lie on a face of the "
+                         f"specimen of size {size.tolist()} m")
+    normal, side = on_face[0]
+    lower = np.zeros(dimension)
+    upper = size.copy()
+    if side == 0:
+        lower[normal], upper[normal] = -scale, notch.depth
+    else:
+        lower[normal], upper[normal] = size[normal] - notch.depth, size[normal] + scale
+    if notch.depth >= size[normal]:
+        raise InputError(f"{key}.depth must be < the specimen side {size[normal]} m "
+                         f"(got {notch.depth})")
+    names = "xyz"
+    if notch.width_axis is not None:
+        across = names.index(notch.width_axis)
+    elif dimension == 2:
+        across = 1 - normal
+    else:
+        across = 0 if normal == 2 else 2
+    if across == normal or across >= dimension:
+        raise InputError(f"{key}.width_axis must differ from the face normal "
+                         f"{names[normal]} (got {notch.width_axis!r})")
+    lower[across] = anchor[across] - notch.width / 2
+    upper[across] = anchor[across] + notch.width / 2
+    if lower[across] < -scale or upper[across] > size[across] + scale:
+        raise InputError(f"{key} of width {notch.width} m at {anchor[across]} m sticks out "
+                         f"of the specimen along {names[across]}")
+    if dimension == 3 and notch.length is not None:
+        third = 3 - normal - across
+        lower[third] = anchor[third] - notch.length / 2
+        upper[third] = anchor[third] + notch.length / 2
+    return lower, upper
+
+
+def build_specimen(config: SpecimenConfig) -> Specimen:
+    """Random lattice of the configured box with its notches cut (Sect. 4.5.1)."""
+    rng = np.random.default_rng(config.seed)
+    g = config.cell
+    points = random_points(config.size, g, config.irregularity, rng)
+    if config.mesh == "delaunay":
+        beams = delaunay_beams(points, DELAUNAY_MAX_LENGTH * g)
+    else:
+        beams = proximity_beams(points, config.r_max * g, config.min_angle)
+    boxes = [notch_box(n, i, config.size) for i, n in enumerate(config.notches)]
+    if boxes:
+        beams = remove_beams_in_boxes(points, beams, boxes)
+    points, beams, _ = drop_orphan_nodes(points, beams)
+    return Specimen(position=points, beams=beams, size=tuple(config.size), cell=g)
