@@ -88,9 +88,10 @@ def apply_inserts(silo, inserts: list[dict]) -> None:
             x = coords[1]
             for side in (-1.0, 1.0):
                 end = np.array([side * length * math.cos(angle), length * math.sin(angle)])
-                distance = _segment_distance(x, height, end)
-                opened |= distance < radius
-                solid |= distance < radius + thickness
+                distance, along = _segment_distance(x, height, end)
+                # the upper end stays open: no wall beyond the end of the centre line
+                opened |= (distance < radius) & (along <= 1.0)
+                solid |= (distance < radius + thickness) & (along <= 1.0)
         elif kind == "perforated_tube":
             radius = 0.5 * _positive(spec, "diameter", max(silo.outlet_width, 3 * silo.cell))
             thickness = max(_positive(spec, "thickness", silo.cell), silo.cell)
@@ -111,8 +112,10 @@ def apply_inserts(silo, inserts: list[dict]) -> None:
     silo.interior = original & (~solid | opened)
 
 
-def _segment_distance(x: np.ndarray, y: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Distance (m) from points (x, y) to the segment from the origin to ``end``."""
+def _segment_distance(x: np.ndarray, y: np.ndarray, end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (m) from points (x, y) to the segment from the origin to ``end``, and the
+    unclipped position along it (0 at the origin, 1 at ``end``)."""
     length2 = float(end @ end)
-    t = np.clip((x * end[0] + y * end[1]) / length2, 0.0, 1.0)
-    return np.hypot(x - t * end[0], y - t * end[1])
+    along = (x * end[0] + y * end[1]) / length2
+    t = np.clip(along, 0.0, 1.0)
+    return np.hypot(x - t * end[0], y - t * end[1]), along
