@@ -122,7 +122,7 @@ def _cholesky_solve(h, b, n, lower):
 
 
 @numba.njit(cache=True)
-def icgn_point(reference, gradient_x, gradient_y, coefficients, x0, y0, half,
+def icgn_point(reference, gradient_x, gradient_y, coefficients, pad, x0, y0, half,
                guess, max_iterations, tolerance, min_quality, max_jump, out_p):
     """IC-GN on the ZNSSD criterion for one subset.
 
@@ -130,8 +130,10 @@ def icgn_point(reference, gradient_x, gradient_y, coefficients, x0, y0, half,
     ----------
     reference, gradient_x, gradient_y : (H, W) float64
         Reference image (grey levels) and its B-spline gradients at pixel centres.
-    coefficients : (H, W) float64
-        Bicubic B-spline coefficients of the deformed image.
+    coefficients : (H + 2 pad, W + 2 pad) float64
+        Bicubic B-spline coefficients of the deformed image padded by ``pad`` px.
+    pad : int
+        Padding of ``coefficients`` (>= 3), so subsets may reach the image border.
     x0, y0 : int
         Subset centre (px). half : int, subset half-width, subset = 2*half + 1 px.
     guess : (6,) float64
@@ -143,7 +145,7 @@ def icgn_point(reference, gradient_x, gradient_y, coefficients, x0, y0, half,
     -------
     flag, zncc, iterations
     """
-    height, width = coefficients.shape
+    height, width = reference.shape
     n = (2 * half + 1) * (2 * half + 1)
     f = np.empty(n)
     g = np.empty(n)
@@ -205,9 +207,10 @@ def icgn_point(reference, gradient_x, gradient_y, coefficients, x0, y0, half,
             for dx in range(-half, half + 1):
                 x = x0 + dx + u + ux * dx + uy * dy
                 y = y0 + dy + v + vx * dx + vy * dy
-                if not (x >= 1.0 and y >= 1.0 and x < width - 2.0 and y < height - 2.0):
+                # Only within the image's pixel area: beyond it would be extrapolation.
+                if not (x >= -0.5 and y >= -0.5 and x <= width - 0.5 and y <= height - 0.5):
                     return FLAG_OUTSIDE, np.nan, iteration
-                g[k] = bspline_value(coefficients, x, y)
+                g[k] = bspline_value(coefficients, x + pad, y + pad)
                 g_sum += g[k]
                 k += 1
         g_mean = g_sum / n
@@ -277,7 +280,7 @@ def icgn_point(reference, gradient_x, gradient_y, coefficients, x0, y0, half,
 
 
 @numba.njit(cache=True, parallel=True)
-def icgn_points(reference, gradient_x, gradient_y, coefficients, xs, ys, half, guesses,
+def icgn_points(reference, gradient_x, gradient_y, coefficients, pad, xs, ys, half, guesses,
                 max_iterations, tolerance, min_quality, max_jump, parameters, flags,
                 quality, iterations):
     """Run :func:`icgn_point` for every point (prange; each point writes its own row)."""
@@ -291,7 +294,7 @@ def icgn_points(reference, gradient_x, gradient_y, coefficients, xs, ys, half, g
             for q in range(6):
                 parameters[k, q] = np.nan
             continue
-        flag, zncc, its = icgn_point(reference, gradient_x, gradient_y, coefficients,
+        flag, zncc, its = icgn_point(reference, gradient_x, gradient_y, coefficients, pad,
                                      xs[k], ys[k], half, g, max_iterations, tolerance,
                                      min_quality, max_jump, p)
         flags[k] = flag

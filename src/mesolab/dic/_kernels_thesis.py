@@ -307,6 +307,11 @@ def thesis_points(reference, deformed, xs, ys, guess_x, guess_y, half, radius, c
             for i in range(size):
                 plane[j, i] = criterion_value(criterion, reference, deformed, x0, y0,
                                               bx + i - p, by + j - p, half, inverse, sweep)
+        if np.isnan(plane).any():
+            # A flat deformed subset somewhere on the plane: the peak is undetermined.
+            flags[k] = FLAG_NO_TEXTURE
+            quality[k] = value
+            continue
         ox, oy, peak = subpixel_peak(plane, kernel)
         displacement[k, 0] = bx - x0 + ox
         displacement[k, 1] = by - y0 + oy

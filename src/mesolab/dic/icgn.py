@@ -30,10 +30,19 @@ from mesolab.dic.grid import DisplacementField, Grid
 from mesolab.errors import InputError
 
 
-def bspline_coefficients(image: np.ndarray) -> np.ndarray:
-    """Bicubic B-spline coefficients (mirror boundaries), float64 (H, W)."""
-    return np.ascontiguousarray(ndimage.spline_filter(np.asarray(image, dtype=np.float64),
-                                                      order=3, mode="mirror"))
+PAD = 3
+
+
+def bspline_coefficients(image: np.ndarray, pad: int = 0) -> np.ndarray:
+    """Bicubic B-spline coefficients (mirror boundaries), float64 (H + 2 pad, W + 2 pad).
+
+    With ``pad > 0`` the image is first mirrored outwards by ``pad`` px, so that the
+    4x4 stencil of points up to the image border stays inside the array.
+    """
+    image = np.asarray(image, dtype=np.float64)
+    if pad:
+        image = np.pad(image, pad, mode="reflect")
+    return np.ascontiguousarray(ndimage.spline_filter(image, order=3, mode="mirror"))
 
 
 def bspline_gradients(coefficients: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -64,7 +73,7 @@ def _run(prepared, coefficients, xs, ys, half, guesses, settings):
     point_flags = np.empty(n, dtype=np.int8)
     quality = np.empty(n)
     iterations = np.empty(n, dtype=np.int32)
-    ki.icgn_points(prepared.image, prepared.gradient_x, prepared.gradient_y, coefficients,
+    ki.icgn_points(prepared.image, prepared.gradient_x, prepared.gradient_y, coefficients, PAD,
                    xs, ys, half, np.ascontiguousarray(guesses), settings["max_iterations"],
                    settings["tolerance"], settings["min_quality"], settings["max_jump"],
                    parameters, point_flags, quality, iterations)
@@ -194,7 +203,7 @@ def correlate_icgn(reference: np.ndarray | PreparedReference, deformed: np.ndarr
     settings = {"max_iterations": int(max_iterations), "tolerance": float(tolerance),
                 "min_quality": float(min_quality),
                 "max_jump": float(0.5 * grid.subset if max_jump is None else max_jump)}
-    coefficients = bspline_coefficients(deformed)
+    coefficients = bspline_coefficients(deformed, PAD)
     xs, ys = grid.points()
     n = xs.size
     info = {"interpolation": "bicubic B-spline", "criterion": "ZNSSD", "shape_function": "affine",
