@@ -31,52 +31,46 @@ FLAG_SEARCH_EDGE = 6
 FLAG_NO_GUESS = 7
 
 
-@numba.njit(cache=True, inline="always")
-def _bspline_weights(t, w):
-    """Cubic B-spline weights of taps i-1..i+2 at fractional offset t in [0, 1)."""
-    s = 1.0 - t
-    t2 = t * t
-    t3 = t2 * t
-    w[0] = s * s * s / 6.0
-    w[1] = (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0
-    w[2] = (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0
-    w[3] = t3 / 6.0
+# Reassociation lets LLVM vectorise the per-subset sums; NaN/inf semantics are kept
+# (no "nnan"/"ninf"), because NaN marks failed points. Each point is computed by one
+# thread in a fixed order, so results stay independent of the thread count.
+FAST = {"reassoc", "contract", "arcp", "nsz"}
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST, inline="always")
 def bspline_value(coefficients, x, y):
     """Bicubic B-spline interpolant at (x, y) (x = column, y = row, px).
 
-    The caller guarantees 1 <= x < width - 2 and 1 <= y < height - 2.
+    The caller guarantees 1 <= x < width - 2 and 1 <= y < height - 2 (array indices).
     """
     i = int(math.floor(x))
     j = int(math.floor(y))
     tx = x - i
     ty = y - j
+    tx2 = tx * tx
+    ty2 = ty * ty
+    tx3 = tx2 * tx
+    ty3 = ty2 * ty
     sx = 1.0 - tx
     sy = 1.0 - ty
-    wx0 = sx * sx * sx / 6.0
-    wx1 = (3.0 * tx * tx * tx - 6.0 * tx * tx + 4.0) / 6.0
-    wx2 = (-3.0 * tx * tx * tx + 3.0 * tx * tx + 3.0 * tx + 1.0) / 6.0
-    wx3 = tx * tx * tx / 6.0
-    wy0 = sy * sy * sy / 6.0
-    wy1 = (3.0 * ty * ty * ty - 6.0 * ty * ty + 4.0) / 6.0
-    wy2 = (-3.0 * ty * ty * ty + 3.0 * ty * ty + 3.0 * ty + 1.0) / 6.0
-    wy3 = ty * ty * ty / 6.0
-    total = 0.0
-    for m in range(4):
-        row = j - 1 + m
-        r = (wx0 * coefficients[row, i - 1] + wx1 * coefficients[row, i]
-             + wx2 * coefficients[row, i + 1] + wx3 * coefficients[row, i + 2])
-        if m == 0:
-            total += wy0 * r
-        elif m == 1:
-            total += wy1 * r
-        elif m == 2:
-            total += wy2 * r
-        else:
-            total += wy3 * r
-    return total
+    # Cubic B-spline weights of taps -1, 0, +1, +2 (sum to one).
+    wx0 = sx * sx * sx * (1.0 / 6.0)
+    wx1 = (3.0 * tx3 - 6.0 * tx2 + 4.0) * (1.0 / 6.0)
+    wx3 = tx3 * (1.0 / 6.0)
+    wx2 = 1.0 - wx0 - wx1 - wx3
+    wy0 = sy * sy * sy * (1.0 / 6.0)
+    wy1 = (3.0 * ty3 - 6.0 * ty2 + 4.0) * (1.0 / 6.0)
+    wy3 = ty3 * (1.0 / 6.0)
+    wy2 = 1.0 - wy0 - wy1 - wy3
+    r0 = (wx0 * coefficients[j - 1, i - 1] + wx1 * coefficients[j - 1, i]
+          + wx2 * coefficients[j - 1, i + 1] + wx3 * coefficients[j - 1, i + 2])
+    r1 = (wx0 * coefficients[j, i - 1] + wx1 * coefficients[j, i]
+          + wx2 * coefficients[j, i + 1] + wx3 * coefficients[j, i + 2])
+    r2 = (wx0 * coefficients[j + 1, i - 1] + wx1 * coefficients[j + 1, i]
+          + wx2 * coefficients[j + 1, i + 1] + wx3 * coefficients[j + 1, i + 2])
+    r3 = (wx0 * coefficients[j + 2, i - 1] + wx1 * coefficients[j + 2, i]
+          + wx2 * coefficients[j + 2, i + 1] + wx3 * coefficients[j + 2, i + 2])
+    return wy0 * r0 + wy1 * r1 + wy2 * r2 + wy3 * r3
 
 
 @numba.njit(cache=True, parallel=True)
@@ -121,7 +115,7 @@ def _cholesky_solve(h, b, n, lower):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=FAST)
 def icgn_point(reference, gradient_x, gradient_y, coefficients, pad, x0, y0, half,
                guess, max_iterations, tolerance, min_quality, max_jump, out_p):
     """IC-GN on the ZNSSD criterion for one subset.
@@ -184,13 +178,14 @@ def icgn_point(reference, gradient_x, gradient_y, coefficients, pad, x0, y0, hal
             jac[k, 4] = fy * dx
             jac[k, 5] = fy * dy
             k += 1
+    for k in range(n):
+        for a in range(6):
+            ja = jac[k, a]
+            for c in range(a + 1):
+                hess[a, c] += ja * jac[k, c]
     for a in range(6):
-        for c in range(a + 1):
-            s = 0.0
-            for k in range(n):
-                s += jac[k, a] * jac[k, c]
-            hess[a, c] = s
-            hess[c, a] = s
+        for c in range(a):
+            hess[c, a] = hess[a, c]
     # Factor once by solving with a unit test vector; reuse the factor below.
     for q in range(6):
         b[q] = 0.0

@@ -29,7 +29,6 @@ from mesolab.dic.correlate import check_pair, check_search, global_shift
 from mesolab.dic.grid import DisplacementField, Grid
 from mesolab.errors import InputError
 
-
 PAD = 3
 
 
@@ -94,7 +93,9 @@ def _seed_guesses(prepared, deformed, coefficients, grid, xs, ys, search, settin
     Returns the (n, 6) guesses (NaN where no good seed exists) and seed counts.
     """
     ny, nx = grid.shape
-    stride = max(1, int(round(0.5 * grid.subset / grid.step)))
+    # Seeds about two subsets apart: the integer search is the costly part, and the
+    # affine extrapolation from a converged seed is good over that distance.
+    stride = max(1, int(round(2.0 * grid.subset / grid.step)))
     rows = np.arange(0, ny, stride)
     cols = np.arange(0, nx, stride)
     index = (rows[:, None] * nx + cols[None, :]).ravel()
