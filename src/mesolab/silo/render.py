@@ -59,11 +59,15 @@ def pattern_rgb(state: np.ndarray) -> np.ndarray:
     return rgb
 
 
-def map_rgb(values: np.ndarray, solid: np.ndarray, logarithmic: bool = True) -> np.ndarray:
-    """Grey-scale map, darker = larger; solid cells in the wall colour."""
+def map_rgb(values: np.ndarray, solid: np.ndarray, logarithmic: bool = True,
+            top: float | None = None) -> np.ndarray:
+    """Grey-scale map, darker = larger (black at ``top``, default the maximum); solid
+    cells in the wall colour."""
     values = np.asarray(values, dtype=np.float64)
     scaled = np.log1p(np.maximum(values, 0.0)) if logarithmic else np.maximum(values, 0.0)
-    top = scaled[~solid].max() if np.any(~solid) else 0.0
+    if top is None:
+        top = scaled[~solid].max() if np.any(~solid) else 0.0
+    scaled = np.minimum(scaled, top)
     level = 255.0 - 255.0 * (scaled / top if top > 0 else scaled)
     rgb = np.repeat(np.clip(level, 0, 255).astype(np.uint8)[..., None], 3, axis=-1)
     rgb[solid] = SOLID
@@ -76,9 +80,9 @@ def save_pattern(path: Path, state: np.ndarray, hexagonal: bool = False, **view)
 
 
 def save_map(path: Path, values: np.ndarray, solid: np.ndarray, hexagonal: bool = False,
-             logarithmic: bool = True, **view) -> None:
+             logarithmic: bool = True, top: float | None = None, **view) -> None:
     """PNG of a flow-rate or density map (darker = more)."""
-    rgb = map_rgb(section(values, **view), section(solid, **view), logarithmic)
+    rgb = map_rgb(section(values, **view), section(solid, **view), logarithmic, top)
     _to_image(rgb, hexagonal).save(path)
 
 

@@ -35,7 +35,7 @@ from mesolab.silo.voids import VoidAutomaton
 def prepare(scenario: Scenario):
     """Build everything the run needs (all input errors surface here, before writing)."""
     if scenario.automaton.model == "lattice_gas":
-        from mesolab.silo.lattice_gas import prepare_gas
+        from mesolab.silo.gas_runner import prepare_gas
 
         return prepare_gas(scenario)
     silo = build_silo(**scenario.silo.geometry())
@@ -193,7 +193,7 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False) -> dict:
     prepared = prepare(scenario)
     out.mkdir(parents=True, exist_ok=True)
     if scenario.automaton.model == "lattice_gas":
-        from mesolab.silo.lattice_gas import run_gas
+        from mesolab.silo.gas_runner import run_gas
 
         return run_gas(prepared, scenario, out, progress)
     return run_voids(prepared, scenario, out, progress)

@@ -1,0 +1,194 @@
+"""Set-ups and run loop of the lattice gas (Sect. A.4-A.5): the silo (filled with the
+outlet closed, then discharged), the sandpile of Fig. A.41 and the periodic vertical
+channel of Fig. A.42. Writes the same outputs as the void automaton (see
+:mod:`mesolab.silo.runner`), with density pictures instead of tracer layers."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from mesolab.silo import analysis, render
+from mesolab.silo.geometry import PAD, SiloGrid, build_silo
+from mesolab.silo.lattice_gas import LatticeGas
+
+DENSITY_BLACK = 1.5  # particles per site drawn black in density pictures
+
+
+class GasSetup:
+    """A lattice gas with its geometry and set-up phase settings."""
+
+    def __init__(self, gas: LatticeGas, silo: SiloGrid, setup: str, fill_steps: int,
+                 settle_steps: int, feed: tuple | None, feed_rate: float):
+        self.gas, self.silo, self.setup = gas, silo, setup
+        self.fill_steps, self.settle_steps = fill_steps, settle_steps
+        self.feed, self.feed_rate = feed, feed_rate
+
+
+def prepare_gas(scenario) -> GasSetup:
+    """Build the site map and the gas for ``scenario.silo.setup`` (validates everything)."""
+    table, automaton = scenario.silo, scenario.automaton
+    arguments = automaton.gas_arguments()
+    density = automaton.fill_density if automaton.fill_density is not None else 0.8
+    if table.setup == "silo":
+        silo = build_silo(**{**table.geometry(), "inserts": None})
+        kind = np.where(silo.interior, 0, 1).astype(np.int8)
+        columns = silo.outlet % kind.shape[1]
+        for row in range(PAD):
+            kind[row, columns] = 2
+        gas = LatticeGas(kind, **arguments)
+        gas.fill(silo.fill, density)
+        settle = automaton.settle_steps if automaton.settle_steps is not None else 300
+        return GasSetup(gas, silo, "silo", 0, settle, None, 0.0)
+    # sandpile and channel: a flat-bottomed box (no outlet)
+    silo = build_silo(grid="hexagonal", cell=table.cell, width=table.width,
+                      height=table.height, outlet=table.cell, headroom=0.0)
+    kind = np.where(silo.interior, 0, 1).astype(np.int8)
+    if table.setup == "sandpile":
+        gas = LatticeGas(kind, **arguments)
+        top = int(np.flatnonzero(silo.interior.any(axis=1)).max()) - 1
+        feed = (top, kind.shape[1] // 2)
+        rate = automaton.feed_rate if automaton.feed_rate is not None else 0.5
+        return GasSetup(gas, silo, "sandpile", 0, 0, feed, rate)
+    rows = np.flatnonzero(silo.interior.any(axis=1))
+    band = kind[rows[0]:rows[-1] + 1]
+    if band.shape[0] % 2:
+        band = band[:-1]
+    gas = LatticeGas(band.copy(), periodic=True, **arguments)
+    rng = np.random.default_rng(automaton.seed)
+    fluid = band == 0
+    gas.fill(fluid, density)
+    # start with random velocities so the channel begins "overall non-homogeneous"
+    gas.moving[fluid] = (rng.random(fluid.sum()) < 0.3) * (1 << 10)
+    silo.interior = band == 0
+    silo.fill = silo.interior
+    return GasSetup(gas, silo, "channel", 0, 0, None, 0.0)
+
+
+def _density_frame(gas: LatticeGas) -> np.ndarray:
+    return render.map_rgb(gas.particles(), gas.kind == 1, logarithmic=False, top=DENSITY_BLACK)
+
+
+def run_gas(setup: GasSetup, scenario, out: Path, progress: bool) -> dict:
+    """Run the set-up phases and the recorded run; write the outputs into ``out``."""
+    gas, silo, run = setup.gas, setup.silo, scenario.run
+    started = time.perf_counter()
+    if setup.settle_steps:
+        gas.open_outlet(False)
+        gas.advance(setup.settle_steps)
+    initial = gas.total
+    gas.open_outlet(setup.setup == "silo")
+    total = run.steps if run.steps is not None else run.max_steps
+    record = run.record_every or max(1, min(20, total // 400))
+    rows = [(gas.step, 0, initial)]
+    density_sum = np.zeros(gas.kind.shape)
+    profiles = []
+    frames = []
+    frame_every = max(record, (run.steps or 20000) // max(run.frames, 1))
+    snapshots = sorted(set(run.snapshots))
+    written = []
+
+    def snapshot(done):
+        path = out / f"pattern_{done:08d}.png"
+        render.save_map(path, gas.particles(), gas.kind == 1, hexagonal=True, logarithmic=False,
+                        top=DENSITY_BLACK)
+        written.append(path.name)
+
+    snapshot(0)
+    bar = tqdm(total=total, disable=not progress, unit="step", file=sys.stderr)
+    done = 0
+    discharged = 0
+    while done < total:
+        chunk = min(record, total - done)
+        upcoming = [s for s in snapshots if s > done]
+        if upcoming:
+            chunk = min(chunk, upcoming[0] - done)
+        discharged += gas.advance(chunk, setup.feed, setup.feed_rate)
+        done += chunk
+        bar.update(chunk)
+        occupancy = gas.particles()
+        density_sum += occupancy
+        inside = int(occupancy.sum())
+        rows.append((gas.step, discharged, inside))
+        if setup.setup == "channel":
+            fluid = gas.kind == 0
+            profiles.append(occupancy.sum(axis=1) / np.maximum(fluid.sum(axis=1), 1))
+        if run.frames and done % frame_every < chunk:
+            frames.append(_density_frame(gas))
+        if done in snapshots:
+            snapshot(done)
+        if run.until_empty and inside == 0:
+            break
+    bar.close()
+    wall = time.perf_counter() - started
+    snapshot(done)
+    table = np.array(rows, dtype=np.int64)
+    np.savetxt(out / "discharge.csv", table, fmt="%d", delimiter=",",
+               header="step,discharged,in_silo", comments="")
+    render.save_discharge_plot(out / "discharge.png", table[:, 0], table[:, 1], table[:, 2],
+                               title=f"lattice gas ({setup.setup})")
+    solid = gas.kind == 1
+    render.save_map(out / "flow_rate.png", gas.flow, solid, hexagonal=True)
+    render.save_map(out / "density.png", density_sum / max(len(rows) - 1, 1), solid,
+                    hexagonal=True, logarithmic=False, top=DENSITY_BLACK)
+    np.save(out / "flow_counts.npy", gas.flow)
+    from mesolab.silo.runner import grid_description
+
+    grid = grid_description(silo, {"shape": list(gas.kind.shape),
+                                   "periodic_vertical": gas.periodic})
+    (out / "grid.json").write_text(json.dumps(grid, indent=2))
+    if frames:
+        render.save_gif(out / "discharge.gif", frames, hexagonal=True)
+    sites = int(np.count_nonzero(gas.kind == 0))
+    summary = {
+        "scenario": scenario.model_dump(), "model": "lattice_gas", "setup": setup.setup,
+        "parameters": {name: getattr(gas, name) for name in ("p", "q", "b", "k", "g", "h")},
+        "wall_model": "stop" if gas.stop_at_walls else "random",
+        "cells": sites, "grid_shape": list(gas.kind.shape),
+        "initial": initial, "discharged": int(discharged), "in_silo": gas.total,
+        "mass_balance_ok": gas.total + int(discharged) == initial + _fed(setup, done),
+        "steps": done, "settle_steps": setup.settle_steps, "wall_time_s": wall,
+        "cell_updates_per_s": sites * (done + setup.settle_steps) / wall if wall > 0 else None,
+        "patterns": written,
+    }
+    if setup.setup == "silo":
+        rate = analysis.discharge_rate(table[:, 0] - table[0, 0], table[:, 1], max(initial, 1))
+        summary["discharge_rate_per_step"] = rate["rate"]
+        summary["mean_density_per_site"] = float(initial / max(np.count_nonzero(silo.fill), 1))
+    if setup.setup == "sandpile":
+        summary["repose_angle_deg"] = sandpile_angle(gas)
+    if setup.setup == "channel" and profiles:
+        profiles = np.array(profiles)
+        spacing = silo.cell * math.sqrt(3.0) / 2.0
+        spectrum = analysis.density_spectrum(profiles[len(profiles) // 4:], spacing)
+        summary["density_variance"] = spectrum["variance"]
+        summary["density_spectrum_slope"] = spectrum["slope"]
+        np.savetxt(out / "density_spectrum.csv",
+                   np.column_stack([spectrum["wavenumber"], spectrum["power"]]),
+                   delimiter=",", header="wavenumber_per_m,power", comments="")
+        picture = render.map_rgb(profiles.T, np.zeros(profiles.T.shape, bool), False)
+        render._to_image(picture, False).save(out / "density_waves.png")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    return summary
+
+
+def _fed(setup: GasSetup, steps: int) -> int:
+    if setup.feed is None or setup.feed_rate <= 0:
+        return 0
+    return int(steps * setup.feed_rate)
+
+
+def sandpile_angle(gas: LatticeGas) -> float:
+    """Angle of repose (degrees) of the heap: surface = top occupied row per column."""
+    occupied = gas.particles() > 0
+    rows = np.arange(occupied.shape[0])[:, None]
+    floor = int(np.flatnonzero((gas.kind == 0).any(axis=1)).min())
+    top = np.where(occupied, rows, floor - 1).max(axis=0) - floor + 1
+    top = np.where((gas.kind == 0).any(axis=0), np.maximum(top, 0), 0)
+    return analysis.repose_angle(top, 1.0, math.sqrt(3.0) / 2.0)
