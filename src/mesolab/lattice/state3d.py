@@ -1,0 +1,129 @@
+"""3D-only state: second beam direction t and the flexural-torsional springs (Table 4.4).
+
+Stored in ``LatticeState.extra``:
+
+==============  ============  =====================================================
+name            shape         meaning
+==============  ============  =====================================================
+other           (B, 3)        second direction t of each beam (tracks its twist)
+last_cross      (S, 3)        last unit plane normal p (flip tracking, Sect. 4.3.4)
+swap            (S,) int8     sign flag of the planar angle (1: negative)
+beta0           (S, 2)        initial off-plane angles beta_1,2 of t_C, t_D against p
+last_delta      (S, 2) f32    last off-plane angle differences (swirl detection only)
+swirl           (S, 2) int16  swirl counters c_1,2 (twists beyond +-pi)
+bend, twist     (B, 2, 4)     per beam end: products of bending / torsion quaternions
+omega_total     (B,)          torsion angle omega of the step (Eq. 4.16)
+==============  ============  =====================================================
+
+``state.spring_angle0`` holds the initial planar angle alpha_init in [0, pi];
+``state.bend_end`` holds the per-end torsion angle sums.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from mesolab.lattice import _kernels3d
+
+
+@numba.njit(cache=True)
+def _perpendicular(ux, uy, uz):
+    # cross with the coordinate axis least aligned with u
+    ax, ay, az = abs(ux), abs(uy), abs(uz)
+    if ax <= ay and ax <= az:
+        ex, ey, ez = 1.0, 0.0, 0.0
+    elif ay <= az:
+        ex, ey, ez = 0.0, 1.0, 0.0
+    else:
+        ex, ey, ez = 0.0, 0.0, 1.0
+    px = uy * ez - uz * ey
+    py = uz * ex - ux * ez
+    pz = ux * ey - uy * ex
+    n = math.sqrt(px * px + py * py + pz * pz)
+    return px / n, py / n, pz / n
+
+
+@numba.njit(cache=True)
+def initial_springs(node_indptr, node_beams, direction):
+    """Other directions t and the initial spring state, node-major (see module doc)."""
+    n_beams = direction.shape[0]
+    other = np.empty((n_beams, 3))
+    for i in range(n_beams):
+        other[i, 0], other[i, 1], other[i, 2] = _perpendicular(
+            -direction[i, 0], -direction[i, 1], -direction[i, 2])
+    n_nodes = node_indptr.shape[0] - 1
+    indptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    for node in range(n_nodes):
+        degree = node_indptr[node + 1] - node_indptr[node]
+        indptr[node + 1] = indptr[node] + degree * (degree - 1) // 2
+    n_springs = indptr[n_nodes]
+    angle0 = np.empty(n_springs)
+    last_cross = np.empty((n_springs, 3))
+    beta0 = np.empty((n_springs, 2))
+    for node in range(n_nodes):
+        s = indptr[node]
+        for p in range(node_indptr[node], node_indptr[node + 1]):
+            c = node_beams[p]
+            ucx, ucy, ucz = -direction[c, 0], -direction[c, 1], -direction[c, 2]
+            for q in range(p + 1, node_indptr[node + 1]):
+                d = node_beams[q]
+                udx, udy, udz = -direction[d, 0], -direction[d, 1], -direction[d, 2]
+                dot = min(1.0, max(-1.0, ucx * udx + ucy * udy + ucz * udz))
+                angle0[s] = math.acos(dot)
+                px = ucy * udz - ucz * udy
+                py = ucz * udx - ucx * udz
+                pz = ucx * udy - ucy * udx
+                n = math.sqrt(px * px + py * py + pz * pz)
+                if n > 1e-12:
+                    px, py, pz = px / n, py / n, pz / n
+                else:  # collinear beams: any normal of u_C
+                    px, py, pz = _perpendicular(ucx, ucy, ucz)
+                last_cross[s, 0] = px
+                last_cross[s, 1] = py
+                last_cross[s, 2] = pz
+                beta0[s, 0] = _kernels3d._signed_angle(ucx, ucy, ucz, px, py, pz,
+                                                       other[c, 0], other[c, 1], other[c, 2])
+                beta0[s, 1] = _kernels3d._signed_angle(udx, udy, udz, px, py, pz,
+                                                       other[d, 0], other[d, 1], other[d, 2])
+                s += 1
+    return other, indptr, angle0, last_cross, beta0
+
+
+def initialise(state) -> None:
+    """Fill the 3D parts of a freshly built :class:`LatticeState`."""
+    dtype = state.position.dtype
+    other, indptr, angle0, last_cross, beta0 = initial_springs(
+        state.node_indptr, state.node_beams, state.direction.astype(np.float64))
+    n_springs = len(angle0)
+    n_beams = state.n_beams
+    state.spring_indptr = indptr
+    state.spring_angle0 = angle0.astype(dtype)
+    identity = np.zeros((n_beams, 2, 4), dtype=dtype)
+    identity[:, :, 0] = 1.0
+    state.extra = {
+        "other": other.astype(dtype),
+        "last_cross": last_cross.astype(dtype),
+        "swap": np.zeros(n_springs, dtype=np.int8),
+        "beta0": beta0.astype(dtype),
+        "last_delta": np.zeros((n_springs, 2), dtype=np.float32),
+        "swirl": np.zeros((n_springs, 2), dtype=np.int16),
+        "bend": identity,
+        "twist": identity.copy(),
+        "omega_total": np.zeros(n_beams, dtype=dtype),
+    }
+
+
+def run_steps(lattice, n_steps: int, table: np.ndarray, group: tuple) -> None:
+    """Advance a 3D lattice ``n_steps`` steps (called by ``Lattice.advance``)."""
+    s, b, e = lattice.state, lattice.boundary, lattice.state.extra
+    torsion = bool(np.any(table[:, _kernels3d.K_T] > 0))
+    _kernels3d.run_steps(
+        n_steps, s.step, lattice.fracture, torsion, s.node_indptr, s.node_beams,
+        s.spring_indptr, s.spring_angle0, e["last_cross"], e["swap"], e["beta0"],
+        e["last_delta"], e["swirl"], s.node_a, s.node_b, s.initial_length, s.length,
+        s.direction, e["other"], s.translation, s.rotation, s.alive, s.phase, table,
+        s.live_degree, e["bend"], e["twist"], s.bend_end, e["omega_total"], s.align,
+        s.weight, s.broken_step, b.node_group, b.mode, *group, s.position, s.displacement)
