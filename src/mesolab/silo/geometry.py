@@ -120,7 +120,7 @@ def _centres(shape, cell, grid, origin):
     return origin[0] + z * cell, origin[1] + y * cell, origin[2] + x * cell
 
 
-def build_silo(*, dimension: int = 2, grid: str = "square", cell: float = 0.001,
+def build_silo(*, dimension: int = 2, grid: str | None = None, cell: float = 0.001,
                width: float, height: float, hopper_angle: float = 0.0, outlet: float,
                headroom: float | None = None, inserts: list | None = None,
                rough_wall_width: float = 0.0, rough_wall_mobility: float = 1.0) -> SiloGrid:
@@ -130,8 +130,8 @@ def build_silo(*, dimension: int = 2, grid: str = "square", cell: float = 0.001,
     ----------
     dimension : {2, 3}
         3D silos have a square cross-section ``width`` x ``width`` and a square outlet.
-    grid : {"square", "hexagonal", "cubic"}
-        Cell type; hexagonal is 2D only, cubic 3D only.
+    grid : {"square", "hexagonal", "cubic"}, optional
+        Cell type; hexagonal is 2D only, cubic 3D only; default square (2D), cubic (3D).
     cell : float
         Cell size, m (Sect. A.3 uses 1 mm and 0.5 mm).
     width, height : float
@@ -152,6 +152,7 @@ def build_silo(*, dimension: int = 2, grid: str = "square", cell: float = 0.001,
     if dimension not in (2, 3):
         raise InputError(f"silo.dimension must be 2 or 3 (got {dimension!r})")
     allowed = ("square", "hexagonal") if dimension == 2 else ("cubic",)
+    grid = grid or allowed[0]
     if grid not in allowed:
         raise InputError(f"silo.grid must be one of {allowed} for dimension {dimension} "
                          f"(got {grid!r})")
