@@ -2,14 +2,23 @@
 
 The same four gather passes as in 2D (see ``_kernels2d``), with quaternions:
 
-1. springs, grouped by node: bending rotation about the plane normal p with 180 deg
-   flip tracking and the near-parallel threshold (Eq. 4.15); torsion and twist with the
+1. springs, grouped by node: bending rotation about the plane normal p (Eq. 4.15);
+   torsion and twist with the
    node-order sign f, the sin^2(alpha) projection and swirl counters (Eq. 4.16-4.17).
    Each beam end accumulates its springs' rotations in the node's pair order;
 2. beams: fracture check, D, B (Eq. 4.9) and T terms, with DeltaB = B_A * B_B;
 3. nodes: Eq. 4.10 and boundary conditions;
 4. beams: new geometry; the second direction t is projected orthogonal to n and turned
    by the torsion angle omega (Fig. 4.15); W and R for the next step.
+
+The plane normal p of each spring is kept with a continuous orientation: it follows
+n_C x n_D (flipped when that points against the last p, which is the original's
+180-degree flip flag) and is frozen while |n_C x n_D|^2 < 1e-4, and the planar angle is
+the signed ``atan2((n_C x n_D).p, n_C.n_D)``. Away from a flip and from the
+near-parallel zone this is the original algorithm exactly; the original instead took
+``+-acos(n_C.n_D)``, which cannot tell the side of a near-straight pair (it corrected
+bending of collinear beams, e.g. along box edges, in a fixed direction) and flipped the
+off-plane angles of torsion by pi whenever the normal flipped.
 
 Conventions follow the original code (``LatticeLaw.cpp``): inside the spring pass the
 beam direction is ``u = -n``, pointing from node B to node A, so that the signs of all
@@ -52,7 +61,7 @@ def _signed_angle(ux, uy, uz, px, py, pz, tx, ty, tz):
 
 
 @numba.njit(cache=True, parallel=True)
-def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross, swap,
+def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                 beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                 live_degree, bend, twist, omega):
     for node in prange(node_indptr.shape[0] - 1):
@@ -90,28 +99,24 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                 crx = ucy * udz - ucz * udy
                 cry = ucz * udx - ucx * udz
                 crz = ucx * udy - ucy * udx
-                old_swap = swap[s]
-                if crx * last_cross[s, 0] + cry * last_cross[s, 1] + crz * last_cross[s, 2] < 0:
-                    swap[s] = 1 - swap[s]
                 dot = ucx * udx + ucy * udy + ucz * udz
-                dot = min(1.0, max(-1.0, dot))
-                flip = -1.0 if swap[s] else 1.0
-                angle = flip * math.acos(dot)
                 sin2 = crx * crx + cry * cry + crz * crz
+                side = crx * last_cross[s, 0] + cry * last_cross[s, 1] + crz * last_cross[s, 2]
                 if sin2 > PARALLEL_THRESHOLD:
-                    norm = math.sqrt(sin2)
-                    last_cross[s, 0] = crx / norm
-                    last_cross[s, 1] = cry / norm
-                    last_cross[s, 2] = crz / norm
-                else:
-                    swap[s] = old_swap
-                    flip = -1.0 if swap[s] else 1.0
+                    # keep the normal's orientation continuous through a flip (original:
+                    # the sign flag s of Table 4.4)
+                    norm = (-1.0 if side < 0.0 else 1.0) / math.sqrt(sin2)
+                    last_cross[s, 0] = crx * norm
+                    last_cross[s, 1] = cry * norm
+                    last_cross[s, 2] = crz * norm
                 px = last_cross[s, 0]
                 py = last_cross[s, 1]
                 pz = last_cross[s, 2]
+                # signed planar angle about p, also inside the near-parallel zone
+                angle = math.atan2(crx * px + cry * py + crz * pz, dot)
                 delta = wrap_angle(angle - angle0[s])
-                q_c = from_axis_angle(px, py, pz, flip * delta / count_c)
-                q_d = from_axis_angle(px, py, pz, -flip * delta / count_d)
+                q_c = from_axis_angle(px, py, pz, delta / count_c)
+                q_d = from_axis_angle(px, py, pz, -delta / count_d)
                 b_c = (bend[c, end_c, 0], bend[c, end_c, 1], bend[c, end_c, 2], bend[c, end_c, 3])
                 b_d = (bend[d, end_d, 0], bend[d, end_d, 1], bend[d, end_d, 2], bend[d, end_d, 3])
                 b_c = multiply(b_c, q_c)
@@ -332,7 +337,7 @@ def geometry_pass(node_a, node_b, position, displacement, alive, length, directi
 
 @numba.njit(cache=True)
 def run_steps(n_steps, first_step, fracture, torsion, node_indptr, node_beams,
-              spring_indptr, angle0, last_cross, swap, beta0, last_delta, swirl, node_a,
+              spring_indptr, angle0, last_cross, beta0, last_delta, swirl, node_a,
               node_b, initial_length, length, direction, other, translation, rotation,
               alive, phase, table, live_degree, bend, twist, omega, omega_total, align,
               weight, broken_step, node_group, group_mode, group_vector, group_axis,
@@ -340,7 +345,7 @@ def run_steps(n_steps, first_step, fracture, torsion, node_indptr, node_beams,
     """Advance the 3D lattice by ``n_steps`` steps inside compiled code."""
     for k in range(n_steps):
         spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
-                    swap, beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
+                    beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                     live_degree, bend, twist, omega)
         beam_pass(first_step + k, fracture, torsion, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend, twist, omega, align,

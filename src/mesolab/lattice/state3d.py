@@ -6,8 +6,7 @@ Stored in ``LatticeState.extra``:
 name            shape         meaning
 ==============  ============  =====================================================
 other           (B, 3)        second direction t of each beam (tracks its twist)
-last_cross      (S, 3)        last unit plane normal p (flip tracking, Sect. 4.3.4)
-swap            (S,) int8     sign flag of the planar angle (1: negative)
+last_cross      (S, 3)        unit plane normal p, orientation kept continuous
 beta0           (S, 2)        initial off-plane angles beta_1,2 of t_C, t_D against p
 last_delta      (S, 2) f32    last off-plane angle differences (swirl detection only)
 swirl           (S, 2) int16  swirl counters c_1,2 (twists beyond +-pi)
@@ -71,12 +70,12 @@ def initial_springs(node_indptr, node_beams, direction):
             for q in range(p + 1, node_indptr[node + 1]):
                 d = node_beams[q]
                 udx, udy, udz = -direction[d, 0], -direction[d, 1], -direction[d, 2]
-                dot = min(1.0, max(-1.0, ucx * udx + ucy * udy + ucz * udz))
-                angle0[s] = math.acos(dot)
+                dot = ucx * udx + ucy * udy + ucz * udz
                 px = ucy * udz - ucz * udy
                 py = ucz * udx - ucx * udz
                 pz = ucx * udy - ucy * udx
                 n = math.sqrt(px * px + py * py + pz * pz)
+                angle0[s] = math.atan2(n, dot)  # acos would lose digits near 0 and pi
                 if n > 1e-12:
                     px, py, pz = px / n, py / n, pz / n
                 else:  # collinear beams: any normal of u_C
@@ -106,7 +105,6 @@ def initialise(state) -> None:
     state.extra = {
         "other": other.astype(dtype),
         "last_cross": last_cross.astype(dtype),
-        "swap": np.zeros(n_springs, dtype=np.int8),
         "beta0": beta0.astype(dtype),
         "last_delta": np.zeros((n_springs, 2), dtype=np.float32),
         "swirl": np.zeros((n_springs, 2), dtype=np.int16),
@@ -122,7 +120,7 @@ def run_steps(lattice, n_steps: int, table: np.ndarray, group: tuple) -> None:
     torsion = bool(np.any(table[:, _kernels3d.K_T] > 0))
     _kernels3d.run_steps(
         n_steps, s.step, lattice.fracture, torsion, s.node_indptr, s.node_beams,
-        s.spring_indptr, s.spring_angle0, e["last_cross"], e["swap"], e["beta0"],
+        s.spring_indptr, s.spring_angle0, e["last_cross"], e["beta0"],
         e["last_delta"], e["swirl"], s.node_a, s.node_b, s.initial_length, s.length,
         s.direction, e["other"], s.translation, s.rotation, s.alive, s.phase, table,
         s.live_degree, e["bend"], e["twist"], s.bend_end, e["omega_total"], s.align,
