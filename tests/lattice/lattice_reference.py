@@ -10,6 +10,7 @@ the compiled kernels:
   (the 2D kernel uses a signed ``atan2`` about z); the planar angle is signed about the
   flag-oriented normal (the kernels' improvement on ``+-acos``, see ``_kernels3d``);
 * off-plane angles by ``acos`` with the sign of (p x t).u (the thesis's block diagram);
+* t carried from the old to the new beam direction by an axis-angle quaternion;
 * beam orientation as a quaternion built from the frame [u, t, u x t], and R from the
   quaternion increment (Eq. 4.14) instead of the kernels' frame projection;
 * W from the change of the beam centre (Eq. 4.13) instead of the node displacements.
@@ -175,10 +176,18 @@ class ReferenceLattice:
                 s["last"] = cross / math.sqrt(sin2)
             flip = -1.0 if s["swap"] else 1.0
             p = flip * s["last"]  # the normal with continuous orientation
-            plane_angle = math.atan2(float(np.dot(cross, p)), float(np.dot(self.u[c], self.u[d])))
+            if sin2 > 1e-4:  # signed angle about the oriented normal
+                plane_angle = math.atan2(float(np.dot(cross, p)),
+                                         float(np.dot(self.u[c], self.u[d])))
+                axis = p
+            else:  # near-parallel: unsigned angle about the actual bending axis
+                plane_angle = _angle(self.u[c], self.u[d])
+                axis = cross / math.sqrt(sin2) if sin2 > 0 else p
             difference = _wrap(plane_angle - s["alpha0"])
-            bend[c][ec] = _qmul(bend[c][ec], _qaxis(s["last"], flip * difference / count[c]))
-            bend[d][ed] = _qmul(bend[d][ed], _qaxis(s["last"], -flip * difference / count[d]))
+            if sin2 == 0:
+                difference = 0.0
+            bend[c][ec] = _qmul(bend[c][ec], _qaxis(axis, difference / count[c]))
+            bend[d][ed] = _qmul(bend[d][ed], _qaxis(axis, -difference / count[d]))
             if not self.torsion:
                 continue
             same_flow = not (self.A[c] == self.A[d] or self.B[c] == self.B[d])
@@ -280,9 +289,16 @@ class ReferenceLattice:
             a, b = self.A[i], self.B[i]
             centre_new = 0.5 * (self.X[a] + self.X[b])
             v = self.X[a] - self.X[b]
+            u_old = self.u[i]
             self.d[i] = float(np.linalg.norm(v))
             self.u[i] = v / self.d[i]
-            t = self.t[i] - np.dot(self.u[i], self.t[i]) * self.u[i]
+            turn = np.cross(u_old, self.u[i])
+            if np.linalg.norm(turn) > 0 and np.dot(u_old, self.u[i]) > -0.999999:
+                align = _qaxis(_unit(turn), _angle(u_old, self.u[i]))
+                t = _qrotate(align, self.t[i])
+            else:
+                t = self.t[i]
+            t = t - np.dot(self.u[i], t) * self.u[i]
             t = _qrotate(_qaxis(self.u[i], omega[i]), t)
             self.t[i] = t / np.linalg.norm(t)
             q_new = _qframe(self.u[i], self.t[i])

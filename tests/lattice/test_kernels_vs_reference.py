@@ -26,7 +26,8 @@ def test_fast_kernels_match_reference(dimension, test, edges):
     # large increments so that beams break within the few steps the reference can afford
     increment = {"torsion": 0.02, "compression": 5e-3}.get(test, 1.5e-3)
     lattice, _ = make_lattice(dimension=dimension, test=test, edges=edges,
-                              increment=increment)
+                              increment=increment,
+                              size=None if dimension == 2 else [3.0, 3.0, 3.0])
     ref = _reference_for(lattice)
     for _ in range(4):
         lattice.advance(5)

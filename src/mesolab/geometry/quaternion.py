@@ -14,12 +14,27 @@ import numba
 IDENTITY = (1.0, 0.0, 0.0, 0.0)
 
 
+#: Below this half angle (rad) sin and cos come from their Taylor series, which are then
+#: exact to double precision (next terms: h^6/720 < 1e-19, h^7/5040 relative < 1e-21).
+SMALL_HALF_ANGLE = 2e-3
+
+
 @numba.njit(cache=True, inline="always")
 def from_axis_angle(ax, ay, az, angle):
-    """Rotation by ``angle`` (rad) about the unit axis (ax, ay, az) (Sect. C.4)."""
+    """Rotation by ``angle`` (rad) about the unit axis (ax, ay, az) (Sect. C.4).
+
+    The lattice's per-step rotations are tiny (1e-8 to 1e-4 rad); for them the Taylor
+    series replace ``sin`` and ``cos``, a large part of the cost of a spring update.
+    """
     half = 0.5 * angle
-    s = math.sin(half)
-    return (math.cos(half), ax * s, ay * s, az * s)
+    if abs(half) < SMALL_HALF_ANGLE:
+        h2 = half * half
+        c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0))
+        s = half * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0)))
+    else:
+        c = math.cos(half)
+        s = math.sin(half)
+    return (c, ax * s, ay * s, az * s)
 
 
 @numba.njit(cache=True, inline="always")

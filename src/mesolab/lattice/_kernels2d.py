@@ -39,6 +39,39 @@ def wrap_angle(angle):
     return angle
 
 
+#: Below this tangent atan comes from its Taylor series (exact: next term t^7/7 < 2e-22).
+SMALL_TANGENT = 1e-3
+#: Below this angle (rad) cos and sin come from their Taylor series (exact to double).
+SMALL_ANGLE = 2e-3
+
+
+@numba.njit(cache=True, inline="always")
+def angle_from(sin_value, cos_value, cos_reference, sin_reference):
+    """Angle of the direction (cos, sin) measured from a reference direction, (-pi, pi].
+
+    The inputs need not be normalised. Springs store their initial angle as (cos, sin),
+    so the small per-step change comes from a few products and, nearly always, the
+    Taylor series of atan instead of ``atan2``, the most expensive part of a spring.
+    """
+    y = sin_value * cos_reference - cos_value * sin_reference
+    x = cos_value * cos_reference + sin_value * sin_reference
+    if x > 0.0 and abs(y) < SMALL_TANGENT * x:
+        t = y / x
+        t2 = t * t
+        return t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0)))
+    return math.atan2(y, x)
+
+
+@numba.njit(cache=True, inline="always")
+def cos_sin(angle):
+    """(cos, sin) of an angle, by Taylor series when it is small (exact to double)."""
+    if abs(angle) < SMALL_ANGLE:
+        a2 = angle * angle
+        return (1.0 - a2 * (0.5 - a2 * (1.0 / 24.0)),
+                angle * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0))))
+    return (math.cos(angle), math.sin(angle))
+
+
 @numba.njit(cache=True, inline="always")
 def bending_stiffness(table, phase, strain):
     """k_b depending on beam strain (Fig. 5.13): compression value below -eps_min/3,
@@ -74,8 +107,8 @@ def spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, n
                     cy = direction[c, 1]
                     dx = direction[d, 0]
                     dy = direction[d, 1]
-                    angle = math.atan2(cx * dy - cy * dx, cx * dx + cy * dy)
-                    delta = wrap_angle(angle - spring_angle0[spring])
+                    delta = angle_from(cx * dy - cy * dx, cx * dx + cy * dy,
+                                       spring_angle0[spring, 0], spring_angle0[spring, 1])
                     count_c = live_degree[node_a[c]] + live_degree[node_b[c]] - 2
                     count_d = live_degree[node_a[d]] + live_degree[node_b[d]] - 2
                     end_d = 0 if node_a[d] == node else 1
@@ -111,8 +144,7 @@ def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction,
         if live_degree[node_a[i]] + live_degree[node_b[i]] > 2:
             k_b = bending_stiffness(table, m, strain)
             phi = bend_end[i, 0] + bend_end[i, 1]
-            cos_phi = math.cos(phi)
-            sin_phi = math.sin(phi)
+            cos_phi, sin_phi = cos_sin(phi)
             vx = d * nx
             vy = d * ny
             ax += (cos_phi * vx - sin_phi * vy - vx) * k_b
@@ -193,11 +225,11 @@ def geometry_pass(node_a, node_b, position, displacement, alive, length, directi
         ny = vy / d
         ox = direction[i, 0]
         oy = direction[i, 1]
-        turn = math.atan2(ox * ny - oy * nx, ox * nx + oy * ny)
+        # the turn from the old to the new direction: cos = o.n, sin = o x n (unit vectors)
+        c = ox * nx + oy * ny
+        s = ox * ny - oy * nx
         hx = 0.5 * d * nx
         hy = 0.5 * d * ny
-        c = math.cos(turn)
-        s = math.sin(turn)
         rotation[i, 0] = c * hx - s * hy - hx
         rotation[i, 1] = s * hx + c * hy - hy
         translation[i, 0] = 0.5 * (displacement[a, 0] + displacement[b, 0])
@@ -229,21 +261,24 @@ def run_steps(n_steps, first_step, fracture, node_indptr, node_beams, spring_ind
 
 @numba.njit(cache=True)
 def initial_spring_angles(node_indptr, node_beams, node_a, direction):
-    """Signed initial angle of every spring (beam pair at a node), in node-major order."""
+    """Initial signed angle of every spring (beam pair at a node) as (cos, sin),
+    node-major."""
     n_nodes = node_indptr.shape[0] - 1
     indptr = np.zeros(n_nodes + 1, dtype=np.int64)
     for node in range(n_nodes):
         degree = node_indptr[node + 1] - node_indptr[node]
         indptr[node + 1] = indptr[node] + degree * (degree - 1) // 2
-    angle0 = np.empty(indptr[n_nodes])
+    angle0 = np.empty((indptr[n_nodes], 2))
     for node in range(n_nodes):
         spring = indptr[node]
         for p in range(node_indptr[node], node_indptr[node + 1]):
             c = node_beams[p]
             for q in range(p + 1, node_indptr[node + 1]):
                 d = node_beams[q]
-                angle0[spring] = math.atan2(
-                    direction[c, 0] * direction[d, 1] - direction[c, 1] * direction[d, 0],
-                    direction[c, 0] * direction[d, 0] + direction[c, 1] * direction[d, 1])
+                sin_value = direction[c, 0] * direction[d, 1] - direction[c, 1] * direction[d, 0]
+                cos_value = direction[c, 0] * direction[d, 0] + direction[c, 1] * direction[d, 1]
+                norm = math.sqrt(sin_value * sin_value + cos_value * cos_value)
+                angle0[spring, 0] = cos_value / norm
+                angle0[spring, 1] = sin_value / norm
                 spring += 1
     return indptr, angle0

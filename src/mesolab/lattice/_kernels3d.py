@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 from numba import prange
 
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
@@ -41,6 +42,7 @@ from mesolab.lattice._kernels2d import (
     FULL_VECTOR,
     K_L,
     K_T,
+    angle_from,
     bending_stiffness,
     wrap_angle,
 )
@@ -52,50 +54,59 @@ SWIRL_JUMP = 3.0
 
 
 @numba.njit(cache=True, inline="always")
-def _signed_angle(ux, uy, uz, px, py, pz, tx, ty, tz):
-    """Angle that turns p into t about the unit axis u (p, t orthogonal to u)."""
+def off_plane(ux, uy, uz, px, py, pz, tx, ty, tz):
+    """(cos, sin) of the angle that turns p into t about the unit axis u, not normalised
+    (p is in effect projected on the plane normal to u)."""
     cx = py * tz - pz * ty
     cy = pz * tx - px * tz
     cz = px * ty - py * tx
-    return math.atan2(ux * cx + uy * cy + uz * cz, px * tx + py * ty + pz * tz)
+    return px * tx + py * ty + pz * tz, ux * cx + uy * cy + uz * cz
 
 
 @numba.njit(cache=True, parallel=True)
 def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                 beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                 live_degree, bend, twist, omega):
+    """Bending and torsion rotations at every beam end, node by node (Eq. 4.15-4.17).
+
+    A node's beams are first copied into small local arrays (direction u, t, 1/b_sum)
+    and their rotations accumulated there, so that the pair loop touches only data in
+    cache; each beam end is written once, by its node.
+    """
     for node in prange(node_indptr.shape[0] - 1):
         start = node_indptr[node]
-        stop = node_indptr[node + 1]
-        for p in range(start, stop):
-            beam = node_beams[p]
-            end = 0 if node_a[beam] == node else 1
-            bend[beam, end, 0] = 1.0
-            twist[beam, end, 0] = 1.0
-            for k in range(1, 4):
-                bend[beam, end, k] = 0.0
-                twist[beam, end, k] = 0.0
-            omega[beam, end] = 0.0
-        spring = spring_indptr[node]
-        for p in range(start, stop):
-            c = node_beams[p]
-            for q in range(p + 1, stop):
-                d = node_beams[q]
-                s = spring
-                spring += 1
-                if not (alive[c] and alive[d]):
+        degree = node_indptr[node + 1] - start
+        u = np.empty((degree, 3))
+        t = np.empty((degree, 3))
+        inverse_count = np.empty(degree)
+        live = np.empty(degree, dtype=np.bool_)
+        ends = np.empty(degree, dtype=np.int64)
+        q_bend = np.zeros((degree, 4))
+        q_twist = np.zeros((degree, 4))
+        om = np.zeros(degree)
+        for k in range(degree):
+            beam = node_beams[start + k]
+            ends[k] = 0 if node_a[beam] == node else 1
+            live[k] = alive[beam]
+            count = live_degree[node_a[beam]] + live_degree[node_b[beam]] - 2
+            inverse_count[k] = 1.0 / count if count > 0 else 0.0
+            for j in range(3):
+                u[k, j] = -direction[beam, j]  # original direction u = -n
+                t[k, j] = other[beam, j]
+            q_bend[k, 0] = 1.0
+            q_twist[k, 0] = 1.0
+        s = spring_indptr[node] - 1
+        for kc in range(degree):
+            ucx = u[kc, 0]
+            ucy = u[kc, 1]
+            ucz = u[kc, 2]
+            for kd in range(kc + 1, degree):
+                s += 1
+                if not (live[kc] and live[kd]):
                     continue
-                end_c = 0 if node_a[c] == node else 1
-                end_d = 0 if node_a[d] == node else 1
-                count_c = live_degree[node_a[c]] + live_degree[node_b[c]] - 2
-                count_d = live_degree[node_a[d]] + live_degree[node_b[d]] - 2
-                # original directions u = -n
-                ucx = -direction[c, 0]
-                ucy = -direction[c, 1]
-                ucz = -direction[c, 2]
-                udx = -direction[d, 0]
-                udy = -direction[d, 1]
-                udz = -direction[d, 2]
+                udx = u[kd, 0]
+                udy = u[kd, 1]
+                udz = u[kd, 2]
                 crx = ucy * udz - ucz * udy
                 cry = ucz * udx - ucx * udz
                 crz = ucx * udy - ucy * udx
@@ -104,36 +115,61 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                 side = crx * last_cross[s, 0] + cry * last_cross[s, 1] + crz * last_cross[s, 2]
                 if sin2 > PARALLEL_THRESHOLD:
                     # keep the normal's orientation continuous through a flip (original:
-                    # the sign flag s of Table 4.4)
+                    # the sign flag s of Table 4.4); stored in float32, used in float64
                     norm = (-1.0 if side < 0.0 else 1.0) / math.sqrt(sin2)
-                    last_cross[s, 0] = crx * norm
-                    last_cross[s, 1] = cry * norm
-                    last_cross[s, 2] = crz * norm
-                px = last_cross[s, 0]
-                py = last_cross[s, 1]
-                pz = last_cross[s, 2]
-                # signed planar angle about p, also inside the near-parallel zone
-                angle = math.atan2(crx * px + cry * py + crz * pz, dot)
-                delta = wrap_angle(angle - angle0[s])
-                q_c = from_axis_angle(px, py, pz, delta / count_c)
-                q_d = from_axis_angle(px, py, pz, -delta / count_d)
-                b_c = (bend[c, end_c, 0], bend[c, end_c, 1], bend[c, end_c, 2], bend[c, end_c, 3])
-                b_d = (bend[d, end_d, 0], bend[d, end_d, 1], bend[d, end_d, 2], bend[d, end_d, 3])
-                b_c = multiply(b_c, q_c)
-                b_d = multiply(b_d, q_d)
-                for k in range(4):
-                    bend[c, end_c, k] = b_c[k]
-                    bend[d, end_d, k] = b_d[k]
+                    px = crx * norm
+                    py = cry * norm
+                    pz = crz * norm
+                    last_cross[s, 0] = px
+                    last_cross[s, 1] = py
+                    last_cross[s, 2] = pz
+                else:
+                    px = float(last_cross[s, 0])
+                    py = float(last_cross[s, 1])
+                    pz = float(last_cross[s, 2])
+                    norm = 1.0 / math.sqrt(px * px + py * py + pz * pz)
+                    px *= norm
+                    py *= norm
+                    pz *= norm
+                if sin2 > PARALLEL_THRESHOLD:
+                    # signed planar angle about the continuous normal p
+                    delta = angle_from(crx * px + cry * py + crz * pz, dot, angle0[s, 0],
+                                       angle0[s, 1])
+                    ax, ay, az = px, py, pz
+                elif sin2 > 0.0:
+                    # near-parallel pair: the unsigned angle, corrected about the actual
+                    # bending axis n_C x n_D (the original used +-acos about the frozen p,
+                    # which turns with the specimen no more and points anywhere after a
+                    # large rotation)
+                    radius = math.sqrt(sin2)
+                    delta = angle_from(radius, dot, angle0[s, 0], angle0[s, 1])
+                    ax = crx / radius
+                    ay = cry / radius
+                    az = crz / radius
+                else:
+                    delta = 0.0
+                    ax, ay, az = px, py, pz
+                rotation_c = from_axis_angle(ax, ay, az, delta * inverse_count[kc])
+                rotation_d = from_axis_angle(ax, ay, az, -delta * inverse_count[kd])
+                b_c = multiply((q_bend[kc, 0], q_bend[kc, 1], q_bend[kc, 2], q_bend[kc, 3]),
+                               rotation_c)
+                b_d = multiply((q_bend[kd, 0], q_bend[kd, 1], q_bend[kd, 2], q_bend[kd, 3]),
+                               rotation_d)
+                for j in range(4):
+                    q_bend[kc, j] = b_c[j]
+                    q_bend[kd, j] = b_d[j]
                 if not torsion:
                     continue
-                same_flow = not (node_a[c] == node_a[d] or node_b[c] == node_b[d])
-                f = -1.0 if same_flow else 1.0
-                off_c = _signed_angle(ucx, ucy, ucz, px, py, pz,
-                                      other[c, 0], other[c, 1], other[c, 2])
-                off_d = _signed_angle(udx, udy, udz, px, py, pz,
-                                      other[d, 0], other[d, 1], other[d, 2])
-                diff_c = wrap_angle(beta0[s, 0] - off_c)
-                diff_d = wrap_angle(beta0[s, 1] - off_d)
+                # node order (Fig. 4.11): the original's "same flow" (id1 != id1 and
+                # id2 != id2) is, for two beams sharing this node, meeting by unlike ends
+                f = -1.0 if ends[kc] != ends[kd] else 1.0
+                cos_c, sin_c = off_plane(ucx, ucy, ucz, px, py, pz, t[kc, 0], t[kc, 1],
+                                         t[kc, 2])
+                cos_d, sin_d = off_plane(udx, udy, udz, px, py, pz, t[kd, 0], t[kd, 1],
+                                         t[kd, 2])
+                # beta_init - beta, from the stored (cos, sin) of beta_init
+                diff_c = -angle_from(sin_c, cos_c, beta0[s, 0], beta0[s, 1])
+                diff_d = -angle_from(sin_d, cos_d, beta0[s, 2], beta0[s, 3])
                 torsion_c = wrap_angle(diff_c + f * diff_d)
                 torsion_d = wrap_angle(f * torsion_c)
                 if last_delta[s, 0] > SWIRL_JUMP and diff_c < -SWIRL_JUMP:
@@ -148,19 +184,24 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                 last_delta[s, 1] = diff_d
                 twist_c = (diff_c + 2.0 * math.pi * swirl[s, 0]) * sin2
                 twist_d = (diff_d + 2.0 * math.pi * swirl[s, 1]) * sin2
-                omega[c, end_c] += 0.5 * (twist_c + torsion_c) / count_c
-                omega[d, end_d] += 0.5 * (twist_d + torsion_d) / count_d
-                t_c = from_axis_angle(udx, udy, udz, (f * twist_c - torsion_d) / count_c)
-                t_d = from_axis_angle(ucx, ucy, ucz, (f * twist_d - torsion_c) / count_d)
-                r_c = (twist[c, end_c, 0], twist[c, end_c, 1], twist[c, end_c, 2],
-                       twist[c, end_c, 3])
-                r_d = (twist[d, end_d, 0], twist[d, end_d, 1], twist[d, end_d, 2],
-                       twist[d, end_d, 3])
-                r_c = multiply(r_c, t_c)
-                r_d = multiply(r_d, t_d)
-                for k in range(4):
-                    twist[c, end_c, k] = r_c[k]
-                    twist[d, end_d, k] = r_d[k]
+                om[kc] += 0.5 * (twist_c + torsion_c) * inverse_count[kc]
+                om[kd] += 0.5 * (twist_d + torsion_d) * inverse_count[kd]
+                t_c = from_axis_angle(udx, udy, udz, (f * twist_c - torsion_d) * inverse_count[kc])
+                t_d = from_axis_angle(ucx, ucy, ucz, (f * twist_d - torsion_c) * inverse_count[kd])
+                r_c = multiply((q_twist[kc, 0], q_twist[kc, 1], q_twist[kc, 2], q_twist[kc, 3]),
+                               t_c)
+                r_d = multiply((q_twist[kd, 0], q_twist[kd, 1], q_twist[kd, 2], q_twist[kd, 3]),
+                               t_d)
+                for j in range(4):
+                    q_twist[kc, j] = r_c[j]
+                    q_twist[kd, j] = r_d[j]
+        for k in range(degree):
+            beam = node_beams[start + k]
+            end = ends[k]
+            for j in range(4):
+                bend[beam, end, j] = q_bend[k, j]
+                twist[beam, end, j] = q_twist[k, j]
+            omega[beam, end] = om[k]
 
 
 @numba.njit(cache=True, parallel=True)
@@ -298,14 +339,30 @@ def geometry_pass(node_a, node_b, position, displacement, alive, length, directi
         owx = ouy * otz - ouz * oty
         owy = ouz * otx - oux * otz
         owz = oux * oty - ouy * otx
-        # new t: orthogonalise, turn by omega about the new u, normalise
+        # new t: carried by the rotation that takes the old u to the new one (parallel
+        # transport; the original projected t, equal to first order), then turned by
+        # the torsion angle omega about the new u (Fig. 4.15)
         ux = -nx
         uy = -ny
         uz = -nz
-        proj = ux * otx + uy * oty + uz * otz
-        tx = otx - proj * ux
-        ty = oty - proj * uy
-        tz = otz - proj * uz
+        kx = ouy * uz - ouz * uy
+        ky = ouz * ux - oux * uz
+        kz = oux * uy - ouy * ux
+        cos_turn = oux * ux + ouy * uy + ouz * uz
+        tx, ty, tz = otx, oty, otz
+        if cos_turn > -0.999999:
+            # Rodrigues with k = u_old x u_new: t + k x t + k x (k x t) / (1 + cos)
+            cx = ky * tz - kz * ty
+            cy = kz * tx - kx * tz
+            cz = kx * ty - ky * tx
+            scale = 1.0 / (1.0 + cos_turn)
+            tx = otx + cx + (ky * cz - kz * cy) * scale
+            ty = oty + cy + (kz * cx - kx * cz) * scale
+            tz = otz + cz + (kx * cy - ky * cx) * scale
+        proj = ux * tx + uy * ty + uz * tz
+        tx -= proj * ux
+        ty -= proj * uy
+        tz -= proj * uz
         tx, ty, tz = rotate(from_axis_angle(ux, uy, uz, omega_total[i]), tx, ty, tz)
         norm = math.sqrt(tx * tx + ty * ty + tz * tz)
         tx /= norm

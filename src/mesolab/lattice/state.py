@@ -45,7 +45,7 @@ class LatticeState:
     alive : (B,) bool, broken_step : (B,) int32 (-1 while alive)
     phase : (B,) int8                  row of the material table
     spring_indptr : (N+1,)             springs of each node (node-major)
-    spring_angle0 : (S,)               initial signed angle (2D) / initial angle (3D)
+    spring_angle0 : (S, 2)             (cos, sin) of the spring's initial angle
     bend_end, align, weight            per-step scratch
     step : int                         steps done
     """
@@ -155,7 +155,7 @@ def build_state(position: np.ndarray, beams: np.ndarray, phase: np.ndarray | Non
         alive=np.ones(n_beams, dtype=np.bool_),
         broken_step=np.full(n_beams, -1, dtype=np.int32),
         phase=np.ascontiguousarray(phase, dtype=np.int8),
-        spring_indptr=np.zeros(1, dtype=np.int64), spring_angle0=np.zeros(0, dtype=dtype),
+        spring_indptr=np.zeros(1, dtype=np.int64), spring_angle0=np.zeros((0, 2), dtype=dtype),
         bend_end=np.zeros((n_beams, 2), dtype=dtype),
         align=np.zeros((n_beams, dimension), dtype=dtype),
         weight=np.zeros(n_beams, dtype=dtype))

@@ -6,15 +6,17 @@ Stored in ``LatticeState.extra``:
 name            shape         meaning
 ==============  ============  =====================================================
 other           (B, 3)        second direction t of each beam (tracks its twist)
-last_cross      (S, 3)        unit plane normal p, orientation kept continuous
-beta0           (S, 2)        initial off-plane angles beta_1,2 of t_C, t_D against p
+last_cross      (S, 3) f32    unit plane normal p, orientation kept continuous (used
+                              only where n_C, n_D are near parallel; else recomputed)
+beta0           (S, 4)        (cos, sin) of the initial off-plane angles beta_1, beta_2
+                              of t_C, t_D against p
 last_delta      (S, 2) f32    last off-plane angle differences (swirl detection only)
 swirl           (S, 2) int16  swirl counters c_1,2 (twists beyond +-pi)
 bend, twist     (B, 2, 4)     per beam end: products of bending / torsion quaternions
 omega_total     (B,)          torsion angle omega of the step (Eq. 4.16)
 ==============  ============  =====================================================
 
-``state.spring_angle0`` holds the initial planar angle alpha_init in [0, pi];
+``state.spring_angle0`` (S, 2) holds (cos, sin) of the initial planar angle alpha_init;
 ``state.bend_end`` holds the per-end torsion angle sums.
 """
 
@@ -59,9 +61,9 @@ def initial_springs(node_indptr, node_beams, direction):
         degree = node_indptr[node + 1] - node_indptr[node]
         indptr[node + 1] = indptr[node] + degree * (degree - 1) // 2
     n_springs = indptr[n_nodes]
-    angle0 = np.empty(n_springs)
+    angle0 = np.empty((n_springs, 2))
     last_cross = np.empty((n_springs, 3))
-    beta0 = np.empty((n_springs, 2))
+    beta0 = np.empty((n_springs, 4))
     for node in range(n_nodes):
         s = indptr[node]
         for p in range(node_indptr[node], node_indptr[node + 1]):
@@ -75,7 +77,9 @@ def initial_springs(node_indptr, node_beams, direction):
                 py = ucz * udx - ucx * udz
                 pz = ucx * udy - ucy * udx
                 n = math.sqrt(px * px + py * py + pz * pz)
-                angle0[s] = math.atan2(n, dot)  # acos would lose digits near 0 and pi
+                radius = math.sqrt(n * n + dot * dot)
+                angle0[s, 0] = dot / radius
+                angle0[s, 1] = n / radius
                 if n > 1e-12:
                     px, py, pz = px / n, py / n, pz / n
                 else:  # collinear beams: any normal of u_C
@@ -83,10 +87,16 @@ def initial_springs(node_indptr, node_beams, direction):
                 last_cross[s, 0] = px
                 last_cross[s, 1] = py
                 last_cross[s, 2] = pz
-                beta0[s, 0] = _kernels3d._signed_angle(ucx, ucy, ucz, px, py, pz,
-                                                       other[c, 0], other[c, 1], other[c, 2])
-                beta0[s, 1] = _kernels3d._signed_angle(udx, udy, udz, px, py, pz,
-                                                       other[d, 0], other[d, 1], other[d, 2])
+                cos_c, sin_c = _kernels3d.off_plane(ucx, ucy, ucz, px, py, pz,
+                                                    other[c, 0], other[c, 1], other[c, 2])
+                cos_d, sin_d = _kernels3d.off_plane(udx, udy, udz, px, py, pz,
+                                                    other[d, 0], other[d, 1], other[d, 2])
+                radius_c = math.sqrt(cos_c * cos_c + sin_c * sin_c)
+                radius_d = math.sqrt(cos_d * cos_d + sin_d * sin_d)
+                beta0[s, 0] = cos_c / radius_c
+                beta0[s, 1] = sin_c / radius_c
+                beta0[s, 2] = cos_d / radius_d
+                beta0[s, 3] = sin_d / radius_d
                 s += 1
     return other, indptr, angle0, last_cross, beta0
 
@@ -104,7 +114,7 @@ def initialise(state) -> None:
     identity[:, :, 0] = 1.0
     state.extra = {
         "other": other.astype(dtype),
-        "last_cross": last_cross.astype(dtype),
+        "last_cross": last_cross.astype(np.float32),
         "beta0": beta0.astype(dtype),
         "last_delta": np.zeros((n_springs, 2), dtype=np.float32),
         "swirl": np.zeros((n_springs, 2), dtype=np.int16),
