@@ -122,14 +122,17 @@ class StressCalibration:
         self.frozen = False
         self.factor = float("nan")
 
-    def update(self, row: Row) -> None:
+    def update(self, row: Row, nominal_strain: float | None = None) -> None:
+        """Add a row; ``nominal_strain`` (imposed displacement over gauge length) decides
+        the window when given, so that round-off cannot move a row in or out of it."""
         if self.kind == "shear":
             self.factor = self.shear_norm if self.shear_norm > 0 else 1.0
             self.frozen = True
             return
         if self.frozen:
             return
-        if abs(row.strain) > self.strain_limit:
+        window_strain = abs(row.strain if nominal_strain is None else nominal_strain)
+        if window_strain > self.strain_limit:
             self.frozen = True
             return
         if row.strain != 0.0:

@@ -129,12 +129,16 @@ class LatticeRun:
         self.wall_time = float(meta["wall_time"])
 
     # -- recording ------------------------------------------------------------------
+    def nominal_strain(self, step: int) -> float:
+        """Imposed displacement of the moving face over the gauge length (exact)."""
+        return step * self.increment / self.setup.gauge_length
+
     def stresses(self) -> np.ndarray:
         return np.array([self.calibration.stress(r.raw_stress) for r in self.rows])
 
     def _record(self, previous_step: int) -> Row:
         row = self.gauge.measure()
-        self.calibration.update(row)
+        self.calibration.update(row, self.nominal_strain(row.step))
         self.rows.append(row)
         s = self.state
         newly = np.flatnonzero(s.broken_step >= previous_step)
@@ -252,7 +256,8 @@ class LatticeRun:
     def elastic_rows(self) -> np.ndarray:
         """Rows used for elastic fits: the stress calibration's window (second half)."""
         limit = self.calibration.strain_limit
-        before = [k for k, r in enumerate(self.rows) if 0 < abs(r.strain) <= limit]
+        before = [k for k, r in enumerate(self.rows)
+                  if r.step > 0 and self.nominal_strain(r.step) <= limit]
         return np.asarray(before[len(before) // 2:], dtype=int)
 
     def summary(self, reason: str | None) -> dict:

@@ -1,0 +1,207 @@
+"""Physics of the Lattice Geometrical Model: invariants and the thesis's Sect. 4.9 checks."""
+
+import numba
+import numpy as np
+import pytest
+from lattice_helpers import make_lattice
+from scipy.spatial.transform import Rotation
+
+from mesolab.analysis.stress import SpecimenGauge
+from mesolab.lattice.material import Material
+from mesolab.lattice.model import ROTATION, Boundary
+
+
+def free(lattice):
+    """Drop every boundary condition."""
+    s = lattice.state
+    lattice.boundary = Boundary.empty(s.n_nodes, s.dimension)
+    return lattice
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_unloaded_specimen_stays_put(dimension):
+    lattice, _ = make_lattice(dimension=dimension)
+    free(lattice)
+    start = lattice.state.position.copy()
+    lattice.advance(300)
+    assert np.abs(lattice.state.position - start).max() < 1e-12
+    assert lattice.state.alive.all()
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_rigid_translation_keeps_moving_without_strain(dimension):
+    # Fig. 4.23: a displacement given once is repeated in every later step (W term)
+    lattice, _ = make_lattice(dimension=dimension)
+    free(lattice)
+    s = lattice.state
+    velocity = np.linspace(0.3, -0.2, dimension) * 1e-3
+    s.translation[:] = velocity
+    start = s.position.copy()
+    lattice.advance(400)
+    np.testing.assert_allclose(s.position, start + 400 * velocity, rtol=0, atol=1e-12)
+    assert np.abs(lattice.strain()).max() < 1e-12
+    assert s.alive.all()
+
+
+def _rigid_rotation_start(lattice, axis, rate):
+    """Give every beam the W and R of a rigid rotation about the centroid (Fig. 4.24)."""
+    s = lattice.state
+    centre = s.position.mean(axis=0)
+    if s.dimension == 2:
+        c, si = np.cos(rate), np.sin(rate)
+        matrix = np.array([[c, -si], [si, c]])
+    else:
+        matrix = Rotation.from_rotvec(np.asarray(axis) / np.linalg.norm(axis) * rate).as_matrix()
+    mid = 0.5 * (s.position[s.node_a] + s.position[s.node_b]) - centre
+    half = 0.5 * (s.position[s.node_b] - s.position[s.node_a])
+    s.translation[:] = mid @ matrix.T - mid
+    s.rotation[:] = half @ matrix.T - half
+    return centre
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_free_rigid_rotation_strain_is_second_order_in_the_step(dimension):
+    """A spinning free specimen (W and R of a rigid rotation, Fig. 4.24) repeats last
+    step's translation of each beam centre instead of turning it, so it departs from a
+    rigid rotation by (rotation per step)^2: the strain it builds quarters when the rate
+    halves, and is negligible at the rates of a fracture test."""
+    material = Material(eps_min=2e-3, k_t=0.0)
+    peaks = []
+    for rate in (2e-4, 1e-4):
+        lattice, _ = make_lattice(dimension=dimension, material=material)
+        free(lattice)
+        _rigid_rotation_start(lattice, [1.0, 2.0, 3.0], rate)
+        lattice.advance(int(0.4 / rate))
+        peaks.append(np.abs(lattice.strain()).max())
+        assert lattice.state.alive.all()
+    assert peaks[0] / peaks[1] == pytest.approx(4.0, rel=0.1)
+    assert peaks[1] < 1e-6
+
+
+def test_driven_rigid_rotation_2d_beyond_half_turn_is_strain_free():
+    lattice, _ = make_lattice(dimension=2)
+    s = lattice.state
+    boundary = Boundary.empty(s.n_nodes, 2)
+    boundary.add_group(np.arange(s.n_nodes), ROTATION, centre=s.position.mean(axis=0),
+                       angle=1e-3)
+    lattice.boundary = boundary
+    start = s.position.copy()
+    lattice.advance(3500)  # 200 degrees
+    assert np.abs(lattice.strain()).max() < 1e-12
+    assert s.alive.all()
+    # the lattice's own response is rigid too: released, it keeps still
+    free(lattice)
+    s.translation[:] = 0.0
+    s.rotation[:] = 0.0
+    before = s.position.copy()
+    lattice.advance(200)
+    assert np.abs(s.position - before).max() < 1e-12
+    assert not np.allclose(before, start)
+
+
+def test_driven_rigid_rotation_3d_keeps_every_measure_at_rest():
+    """All nodes turned about an oblique axis by 200 degrees: no strain, no bending
+    correction, no broken beam; the torsion springs follow each beam's spin about its own
+    axis with a lag proportional to the rotation per step (documented in _kernels3d)."""
+    lattice, _ = make_lattice(dimension=3, size=[4.0, 4.0, 4.0])
+    s = lattice.state
+    boundary = Boundary.empty(s.n_nodes, 3)
+    axis = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
+    rate = 1e-3
+    boundary.add_group(np.arange(s.n_nodes), ROTATION, axis=axis,
+                       centre=s.position.mean(axis=0), angle=rate)
+    lattice.boundary = boundary
+    lattice.advance(3500)
+    assert np.abs(lattice.strain()).max() < 1e-12
+    assert s.alive.all()
+    assert np.abs(s.extra["bend"][:, :, 1:]).max() < 1e-12
+    # each beam spins about its axis by (a.u) rate per step; omega tracks it
+    spin = np.abs((-s.direction) @ axis) * rate
+    alive_with_springs = s.live_degree[s.node_a] + s.live_degree[s.node_b] > 2
+    np.testing.assert_allclose(np.abs(s.extra["omega_total"][alive_with_springs]),
+                               spin[alive_with_springs], atol=0.05 * rate)
+    assert np.abs(s.extra["twist"][:, :, 1:]).max() < rate
+
+
+def test_released_stretch_oscillates_back_towards_shape():
+    # Fig. 4.25: stretched and released, the specimen oscillates back to its shape
+    lattice, _ = make_lattice(dimension=2, size=[8.0, 8.0], fracture=False)
+    free(lattice)
+    s = lattice.state
+    centre = s.position.mean(axis=0)
+    s.position[:, 1] = centre[1] + (s.position[:, 1] - centre[1]) * 1.001
+    length = np.linalg.norm(s.position[s.node_b] - s.position[s.node_a], axis=1)
+    initial = np.mean((length - s.initial_length) / s.initial_length)
+    lattice.advance(1)
+    history = []
+    for _ in range(300):
+        lattice.advance(10)
+        history.append(np.mean(lattice.strain()))
+    history = np.array(history)
+    assert np.any(np.diff(np.sign(history - history[-1])) != 0), "no oscillation"
+    assert abs(history[-1]) < 0.2 * initial
+    assert np.abs(history).max() <= 1.05 * initial  # the oscillation never grows
+
+
+def _poisson(p, irregularity=0.6, seed=1, dimension=2):
+    size = [20.0, 20.0] if dimension == 2 else [5.0, 5.0, 5.0]
+    lattice, setup = make_lattice(dimension=dimension, size=size, fracture=False,
+                                  irregularity=irregularity, seed=seed,
+                                  material=Material(p=p, eps_min=2e-4, k_t=0.0),
+                                  increment=2e-4 / 500)
+    gauge = SpecimenGauge(lattice, setup)
+    axial, lateral = [], []
+    for _ in range(30):
+        lattice.advance(200)
+        row = gauge.measure()
+        axial.append(row.strain)
+        lateral.append(row.lateral_strain)
+    half = len(axial) // 2
+    return -np.polyfit(axial[half:], lateral[half:], 1)[0]
+
+
+def test_poisson_ratio_falls_with_bending_stiffness():
+    # Fig. 4.29: nu about 0.3 at p = 0.1, negative for p above about 1
+    nus = {p: _poisson(p) for p in (0.1, 0.6, 3.0, 30.0)}
+    assert 0.22 < nus[0.1] < 0.36
+    assert nus[0.1] > nus[0.6] > nus[3.0] > nus[30.0]
+    assert nus[3.0] < 0
+    assert nus[30.0] < -0.5
+
+
+def test_regular_lattice_of_rods_has_poisson_ratio_one_third():
+    # Hrennikoff's truss: central springs on a regular triangular lattice, nu = 1/3
+    assert _poisson(0.001, irregularity=0.0) == pytest.approx(1 / 3, abs=0.03)
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_results_do_not_depend_on_thread_count(dimension):
+    results = []
+    for threads in (1, 2):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        lattice, _ = make_lattice(dimension=dimension, increment=1e-3)
+        lattice.advance(40)
+        results.append((lattice.state.position.copy(), lattice.state.broken_step.copy()))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+    assert (results[0][1] >= 0).any()
+
+
+def test_tension_is_elastic_then_brittle():
+    lattice, setup = make_lattice(dimension=2, size=[20.0, 20.0], increment=2e-3 / 500)
+    gauge = SpecimenGauge(lattice, setup)
+    rows = []
+    for _ in range(120):
+        lattice.advance(100)
+        rows.append(gauge.measure())
+        if rows[-1].broken_beams > 0.1 * lattice.state.n_beams:
+            break
+    raw = np.array([r.raw_stress for r in rows])
+    strain = np.array([r.strain for r in rows])
+    peak = int(np.argmax(raw))
+    assert strain[peak] < 2e-3  # below eps_min of every beam
+    assert raw[-1] < 0.3 * raw[peak]  # brittle drop
+    early = slice(len(rows[:peak]) // 3, 2 * len(rows[:peak]) // 3)
+    secant = raw[early] / strain[early]
+    assert np.ptp(secant) / secant.mean() < 0.05  # linear before the peak

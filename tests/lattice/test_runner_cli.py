@@ -1,0 +1,195 @@
+"""The lattice command line: outputs, reproducibility, resume, and bad input."""
+
+import csv
+import json
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from mesolab.cli import main
+from mesolab.lattice.model import Lattice
+
+SCENARIO = """
+[specimen]
+dimension = 2
+size = [0.02, 0.02]
+cell = 0.001
+irregularity = 0.6
+mesh = "delaunay"
+notches = [ {{ x = 0.0, y = 0.01, width = 0.001, depth = 0.003 }} ]
+seed = 4
+{rotation}
+
+[material]
+k_l = 1.0
+p = 0.6
+p_compression = 0.2
+eps_min = 0.0002
+young = 20e9
+
+[loading]
+test = "tension"
+edges = "smooth"
+step = 2e-9
+max_strain = 0.001
+stop_at_fraction_of_peak = 0.3
+
+[output]
+every = 50
+vtk_every = 2000
+"""
+
+
+def write_scenario(folder: Path, text: str = None, name="scenario.toml", rotation="") -> Path:
+    path = folder / name
+    path.write_text(text if text is not None else SCENARIO.format(rotation=rotation))
+    return path
+
+
+def read_rows(path: Path):
+    with path.open() as handle:
+        return list(csv.reader(handle))
+
+
+def run(args):
+    return main(args + ["--quiet"])
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("run")
+    scenario = write_scenario(folder)
+    assert run(["run", str(scenario), "--out", str(folder / "out")]) == 0
+    return folder, scenario, folder / "out"
+
+
+def test_run_writes_the_contract_files(finished):
+    _, _, out = finished
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("peak_stress", "strain_at_peak", "young_modulus", "poisson_ratio", "nodes",
+                "beams", "springs", "broken_beams", "steps", "wall_time_s", "scenario"):
+        assert key in summary
+    assert summary["young_modulus"] == pytest.approx(20e9, rel=1e-3)  # by definition
+    assert 0 < summary["strain_at_peak"] < 0.0002
+    assert summary["broken_beams"] > 0
+    curve = read_rows(out / "curve.csv")
+    assert curve[0] == ["step", "strain", "stress", "lateral_strain", "broken_beams"]
+    assert len(curve) > 10
+    broken = read_rows(out / "broken.csv")
+    assert broken[0] == ["step", "beam", "x", "y", "z", "phase", "strain"]
+    assert len(broken) - 1 == summary["broken_beams"]
+    assert all(float(row[6]) > 0.0002 for row in broken[1:])  # removed above eps_min
+    for picture in ("curve.png", "cracks.png"):
+        assert (out / picture).stat().st_size > 10_000
+    snapshots = sorted(out.glob("lattice_*.vtu"))
+    assert len(snapshots) >= 2
+    mesh = meshio.read(snapshots[-1])
+    assert mesh.cells[0].type == "line"
+    assert len(mesh.cells[0].data) == summary["beams"]
+    assert int(np.sum(mesh.cell_data["broken"][0])) == summary["broken_beams"]
+    assert {"strain", "phase", "broken"} <= set(mesh.cell_data)
+    assert (out / "checkpoint.npz").exists()
+
+
+def test_same_seed_same_results(finished, tmp_path):
+    _, scenario, out = finished
+    assert run(["run", str(scenario), "--out", str(tmp_path / "again")]) == 0
+    first = json.loads((out / "summary.json").read_text())
+    second = json.loads((tmp_path / "again" / "summary.json").read_text())
+    for key in ("peak_stress", "strain_at_peak", "poisson_ratio", "broken_beams", "steps"):
+        assert first[key] == second[key]
+    assert (out / "broken.csv").read_text() == (tmp_path / "again" / "broken.csv").read_text()
+
+
+def test_resume_after_interruption_gives_the_same_result(finished, tmp_path, monkeypatch):
+    _, scenario, out = finished
+    original = Lattice.advance
+    calls = {"n": 0}
+
+    def interrupted(self, n_steps):
+        calls["n"] += 1
+        if calls["n"] == 25:
+            raise KeyboardInterrupt
+        return original(self, n_steps)
+
+    monkeypatch.setattr(Lattice, "advance", interrupted)
+    target = tmp_path / "resumed"
+    assert run(["run", str(scenario), "--out", str(target)]) == 130
+    assert (target / "checkpoint.npz").exists()
+    assert not (target / "summary.json").exists()
+    monkeypatch.setattr(Lattice, "advance", original)
+    assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
+    for name in ("curve.csv", "broken.csv"):
+        assert (target / name).read_text() == (out / name).read_text()
+    a = json.loads((out / "summary.json").read_text())
+    b = json.loads((target / "summary.json").read_text())
+    assert a["peak_stress"] == b["peak_stress"] and a["steps"] == b["steps"]
+
+
+def test_rotated_specimen_gives_the_same_curve(finished, tmp_path):
+    _, _, out = finished
+    scenario = write_scenario(tmp_path, rotation="rotation = { angle = 30 }")
+    assert run(["run", str(scenario), "--out", str(tmp_path / "rotated")]) == 0
+    a = np.array([[float(v) for v in row] for row in read_rows(out / "curve.csv")[1:]])
+    b = np.array([[float(v) for v in row] for row in read_rows(tmp_path / "rotated"
+                                                               / "curve.csv")[1:]])
+    n = min(len(a), len(b))
+    peak = np.abs(a[:, 2]).max()
+    np.testing.assert_allclose(a[:n, 2], b[:n, 2], atol=1e-6 * peak)
+    sa = json.loads((out / "summary.json").read_text())
+    sb = json.loads((tmp_path / "rotated" / "summary.json").read_text())
+    assert sa["broken_beams"] == sb["broken_beams"]
+
+
+BAD = [
+    ("[specimen]\nsize = [0.02, -0.02]\n", "size"),
+    ("[specimen]\ncell = -0.001\n", "specimen.cell"),
+    ("[specimen]\ncolour = 1\n", "specimen.colour is not a known key"),
+    ("[specimen]\nirregularity = 'high'\n", "specimen.irregularity"),
+    ("[loading]\nstop_at_fraction_of_peak = 1.5\n", "loading.stop_at_fraction_of_peak"),
+    ("[loading]\ntest = 'bend'\n", "loading.test"),
+    ("[loading]\nstep = 'fast'\n", "loading.step"),
+    ("[material]\neps_min = 0\n", "material.eps_min"),
+    ("[specimen]\nsize=[0.02,0.02]\nnotches = [ { x = 0.05, y = 0.01, width = 0.001, "
+     "depth = 0.003 } ]\n", "specimen.notches[0]"),
+    ("[specimen]\nsize=[0.02,0.02]\nnotches = [ { x = 0.0, y = 0.01, width = 0.001, "
+     "depth = 0.03 } ]\n", "specimen.notches[0].depth"),
+    ("[tables]\n", "tables is not a known table"),
+    ("this is = = not toml", "not valid TOML"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD)
+def test_bad_scenarios_exit_2_with_one_line(tmp_path, capsys, text, message):
+    scenario = write_scenario(tmp_path, text)
+    out = tmp_path / "out"
+    assert run(["run", str(scenario), "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error
+    assert "\n" not in error and "Traceback" not in error
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_missing_file_and_existing_results(finished, tmp_path, capsys):
+    _, scenario, out = finished
+    assert run(["run", str(tmp_path / "missing.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    before = (out / "summary.json").read_text()
+    assert run(["run", str(scenario), "--out", str(out)]) == 2
+    assert "already holds results" in capsys.readouterr().err
+    bad = write_scenario(tmp_path, "[specimen]\ncell = 0\n", name="bad.toml")
+    assert run(["run", str(bad), "--out", str(out), "--overwrite"]) == 2
+    assert (out / "summary.json").read_text() == before
+    assert run(["run", str(scenario), "--out", str(tmp_path / "nothing"), "--resume"]) == 2
+    assert "--resume needs" in capsys.readouterr().err
+
+
+def test_help_is_available(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    for word in ("demo", "run", "dic", "silo", "bench"):
+        assert word in text
