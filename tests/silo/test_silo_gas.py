@@ -55,7 +55,7 @@ def test_dissipation_stops_particles_but_keeps_mass():
 @pytest.mark.parametrize("wall_model", ["stop", "random"])
 def test_mass_is_conserved_in_a_closed_box(wall_model):
     gas = LatticeGas(box(), seed=2, b=0.3, wall_model=wall_model)
-    gas.fill(np.indices(gas.kind.shape)[0] < 15, 1.5)
+    gas.fill(np.indices(gas.kind.shape)[0] < 15, 0.9)
     total = gas.total
     for _ in range(5):
         gas.advance(20)
@@ -86,3 +86,56 @@ def test_parameters_are_validated():
         LatticeGas(box(), g=1.5)
     with pytest.raises(InputError, match="wall_model"):
         LatticeGas(box(), wall_model="sticky")
+
+
+def test_exclusion_one_particle_at_rest_per_site_after_settling():
+    gas = LatticeGas(box(40, 30), seed=4)
+    gas.fill(np.indices(gas.kind.shape)[0] < 30, 1.0)
+    total = gas.total
+    gas.advance(200)
+    assert gas.total == total
+    assert gas.moving.max() < 4096
+    assert np.mean(gas.rest > gas.capacity) < 0.01       # extras only transiently
+    # the settled fill has at most one particle per site: it is not compacted
+    fluid_rows = (gas.kind == 0).sum(axis=1)
+    rows_needed = np.searchsorted(np.cumsum(fluid_rows), total)
+    occupied_rows = np.flatnonzero(gas.particles().sum(axis=1) > 0).max() + 1
+    assert occupied_rows >= rows_needed
+
+
+def test_fill_density_above_capacity_is_an_input_error():
+    gas = LatticeGas(box())
+    with pytest.raises(InputError, match="fill_density"):
+        gas.fill(gas.kind == 0, 1.5)
+    with pytest.raises(InputError, match="rest_capacity"):
+        LatticeGas(box(), rest_capacity=0)
+
+
+@pytest.mark.parametrize("wall_model, periodic", [("stop", False), ("random", False),
+                                                  ("random", True)])
+def test_kernels_equal_their_plain_python_reference(monkeypatch, wall_model, periodic):
+    from mesolab.silo import _kernels_gas
+
+    def run(reference):
+        kind = box(20, 14)
+        if periodic:
+            kind[:, 2:-2] = 0
+        else:
+            kind[1, 6:8] = 2                              # an outlet in the floor
+        gas = LatticeGas(kind, seed=7, p=0.3, q=0.3, b=0.4, k=0.3, g=0.5, h=0.3,
+                         wall_model=wall_model, periodic=periodic)
+        gas.fill(np.indices(kind.shape)[0] >= 6, 0.9)
+        gas.moving[gas.kind == 0] = np.random.default_rng(2).integers(
+            0, 4096, (gas.kind == 0).sum()) & 0x0F0F
+        gas.open_outlet()
+        if reference:
+            for name in ("collide", "move_rest", "stream"):
+                monkeypatch.setattr(_kernels_gas, name, getattr(_kernels_gas, name).py_func)
+        out = gas.advance(12)
+        monkeypatch.undo()
+        return out, gas.moving.copy(), gas.rest.copy(), gas.flow.copy()
+
+    compiled, plain = run(False), run(True)
+    assert compiled[0] == plain[0]
+    for a, b in zip(compiled[1:], plain[1:]):
+        np.testing.assert_array_equal(a, b)

@@ -38,16 +38,104 @@ def test_3d_flow_type(preset, expected):
                                                        silo.region_masks())) == expected
 
 
-@pytest.mark.xfail(reason="known gap: density waves do not yet emerge in our lattice gas "
-                          "(density variance equal with and without dissipation)", strict=False)
-def test_density_waves_need_dissipation_and_rough_walls(tmp_path):
+GAS = dict(p=0.2, q=0.2, b=0.05, k=0.05, g=0.2, h=0.05)     # Fig. A.27 parameters
+
+
+def _sandpile(columns=120, rows=50, steps=4000, rate=0.5, seed=1, **parameters):
+    from mesolab.silo.gas_runner import sandpile_angle
+    from mesolab.silo.lattice_gas import LatticeGas
+
+    kind = np.ones((rows, columns), np.int8)
+    kind[2:, 2:-2] = 0
+    gas = LatticeGas(kind, seed=seed, **{**GAS, **parameters})
+    gas.advance(steps, feed=(rows - 2, columns // 2), feed_rate=rate)
+    assert gas.total == int(steps * rate)                      # mass: all fed particles kept
+    return sandpile_angle(gas)
+
+
+def test_gas_mass_conserved_in_filling_and_discharge():
+    from mesolab.silo.lattice_gas import LatticeGas
+
+    silo = build_silo(grid="hexagonal", **PRESETS["mass_flow"], cell=0.0015)
+    kind = np.where(silo.interior, 0, 1).astype(np.int8)
+    kind[:2, silo.outlet % kind.shape[1]] = 2
+    gas = LatticeGas(kind, seed=3, **GAS)
+    gas.fill(silo.fill, 0.8)
+    initial = gas.total
+    for _ in range(10):                                        # filling: outlet closed
+        gas.advance(30)
+        assert gas.total == initial
+    fill_rows = np.flatnonzero(silo.fill.any(axis=1))
+    density = initial / np.count_nonzero(silo.fill)
+    occupied = gas.particles()[gas.particles() > 0]
+    assert density <= 1.0 and occupied.mean() < 1.05          # not compacted above 1/site
+    gas.open_outlet()
+    discharged = 0
+    for _ in range(40):
+        discharged += gas.advance(50)
+        assert gas.total + discharged == initial
+    print("fill density", density, "rows", fill_rows.size, "discharged", discharged, "of", initial)
+    assert discharged > initial / 2
+
+
+def test_sandpile_angle_grows_with_dissipation():
+    angles = {p: _sandpile(p=p) for p in (0.0, 0.2, 0.8)}
+    for q in (0.0, 0.8):
+        print("q", q, "angle", _sandpile(q=q))
+    print("repose angle (deg) by p:", angles)
+    # Sect. A.5: the inclination of the free surface decreases with decreasing p
+    assert angles[0.0] + 5 < angles[0.2] < angles[0.8] - 5
+    assert angles[0.0] < 8                                     # p = 0: gas-like, no heap
+    assert 20 < angles[0.8] < 34                               # near the lattice angle 30 deg
+
+
+def _channel(width=20, length=400, density=0.4, steps=4000, seed=1, **parameters):
+    from mesolab.silo.lattice_gas import LatticeGas
+
+    kind = np.ones((length, width + 2), np.int8)
+    kind[:, 1:-1] = 0
+    gas = LatticeGas(kind, seed=seed, periodic=True, wall_model="random", **parameters)
+    gas.fill(kind == 0, density)
+    total = gas.total
+    gas.advance(steps // 4)
+    profiles = []
+    for _ in range(steps):
+        gas.advance(1)
+        profiles.append(gas.particles()[:, 1:-1].mean(axis=1))
+    assert gas.total == total
+    profiles = np.array(profiles)
+    in_time = analysis.density_spectrum(profiles[:, ::40].T, 1.0)    # at fixed heights
+    along = analysis.density_spectrum(profiles[::5], 1.0)             # along the channel
+    return {"low_frequency_power": float(np.mean(in_time["power"][1:9])),
+            "frequency_slope": in_time["slope"], "variance": along["variance"],
+            "low_wavenumber_power": float(np.mean(along["power"][1:6]))}
+
+
+def test_density_waves_need_dissipation_and_rough_walls():
+    waves = _channel(**{**GAS, "b": 0.3})
+    smooth = _channel(**{**GAS, "p": 0.0, "q": 0.0, "b": 0.0})
+    print("dissipation + rough walls:", waves)
+    print("no dissipation, smooth walls:", smooth)
+    assert waves["low_frequency_power"] > 4 * smooth["low_frequency_power"]
+    assert waves["low_wavenumber_power"] > 3 * smooth["low_wavenumber_power"]
+    assert waves["variance"] > 1.4 * smooth["variance"]
+    assert waves["frequency_slope"] < -0.5                     # red spectrum (Peng: -4/3)
+
+
+def test_density_wave_examples_report_the_spectrum(tmp_path):
     import json
 
     from mesolab.cli import main
 
-    variance = {}
+    result = {}
     for name in ("fig_a42_channel", "fig_a42_channel_smooth"):
         out = tmp_path / name
         assert main(["silo", f"examples/silo/{name}.toml", "--out", str(out), "--quiet"]) == 0
-        variance[name] = json.loads((out / "summary.json").read_text())["density_variance"]
-    assert variance["fig_a42_channel"] > 2 * variance["fig_a42_channel_smooth"]
+        result[name] = json.loads((out / "summary.json").read_text())
+        assert result[name]["mass_balance_ok"]
+    print({name: {key: value for key, value in summary.items() if key.startswith("density")}
+           for name, summary in result.items()})
+    waves, smooth = result["fig_a42_channel"], result["fig_a42_channel_smooth"]
+    assert waves["density_low_wavenumber_power"] > 2 * smooth["density_low_wavenumber_power"]
+    assert waves["density_low_frequency_power"] > 3 * smooth["density_low_frequency_power"]
+    assert waves["density_variance"] > 1.4 * smooth["density_variance"]

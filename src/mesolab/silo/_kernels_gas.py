@@ -1,12 +1,27 @@
 """Compiled kernels of the improved (lattice-gas) automaton, thesis Sect. A.4.
 
 Sites of a hexagonal lattice (rows ``sqrt(3)/2`` apart, odd rows shifted half a site)
-hold up to 12 moving particles, one per velocity direction (a 12-bit mask ``moving``),
-and any number of particles at rest (``rest``). ``kind`` is 0 for a fluid site, 1 for a
-wall, 2 for an open outlet sink. Every phase reads the state of the previous phase and
-writes a new one, and each draw is a hash of (seed, step, site, stream), so the site
-visiting order has no influence on the result (Sect. A.4: "the calculation order of the
-lattice sites has no influence on the results").
+hold at most one moving particle per velocity direction (a 12-bit mask ``moving``) and at
+most ``capacity`` particles at rest (``rest``; the thesis's 13 Boolean states per site give
+``capacity = 1``). ``kind`` is 0 for a fluid site, 1 for a wall, 2 for an open outlet
+sink. Every phase reads the state of the previous phase and writes a new one; moves that
+compete for one site are resolved by a hashed priority (a commutative maximum), and each
+draw is a hash of (seed, step, site, stream), so the site visiting order has no influence
+on the result (Sect. A.4: "the calculation order of the lattice sites has no influence on
+the results").
+
+One time step (Sect. A.4: one collision step and two propagation steps):
+
+1. :func:`collide` -- the moving particles at a site exchange momentum (table lookup);
+   p stops some of them (they join the particles at rest, possibly above capacity).
+2. :func:`move_rest` -- first propagation: particles at rest above the capacity are
+   scattered to the least occupied nearest neighbour with room; those that find none
+   leave in a random free direction; with probability h a particle at rest moves, still
+   at rest, to an empty site below (directions ``down``); otherwise, with probability g,
+   it starts to fall towards an empty site below.
+3. :func:`stream` -- second propagation: moving particles hop along their velocity;
+   walls reflect (or, with probability b, stop or scatter) them, and a site already full
+   of particles at rest reflects them straight back (exclusion).
 """
 
 from __future__ import annotations
@@ -30,17 +45,20 @@ def _geometric(u, probability, limit):
 
 @numba.njit(cache=True)
 def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, velocity_y,
-            class_start, class_count, class_masks, count_start, horizontal, x_offset,
-            y_offset, x_size, y_size, gravity):
+            class_start, class_count, class_masks, nearest_count, nearest_keys, horizontal,
+            x_offset, y_offset, x_size, y_size, gravity):
     """Collision step at every fluid site with moving particles (in place).
 
-    The outgoing particles carry the incoming momentum (integer units, ``velocity_x``,
-    ``velocity_y``) minus that of ``l`` left-out particles (q), replaced by a random
-    horizontal direction with probability k, plus the downward ``gravity`` direction with
-    probability g; ``n`` particles stop (p). The outgoing configuration is drawn from the
-    precomputed table of all masks with the same number of particles and momentum;
-    when none exists fewer particles move and the rest stop, and if even that fails the
-    particles leave in random directions (Sect. A.4).
+    The ``n`` moving particles carry their momentum (integer units ``velocity_x``,
+    ``velocity_y``) minus that of ``l`` left-out particles (q, drawn as
+    ``q^(l+1) < r < q^l``); with probability k the resultant is replaced by a random
+    near-horizontal direction (``horizontal``, internal friction); with probability g the
+    downward ``gravity`` velocity is added. ``s`` particles stop (p, ``p^(s+1) < r < p^s``)
+    and join the particles at rest. The ``n - s`` outgoing particles are drawn from the
+    precomputed table of masks with that number of particles and that momentum; when the
+    lattice has no such configuration they take one of the configurations whose momentum
+    is nearest (``nearest_keys``, ties drawn at random). With p = q = k = g = 0 the
+    incoming mask is in its own class, so mass and momentum are conserved exactly.
     """
     rows, columns = moving.shape
     for r in range(rows):
@@ -56,8 +74,11 @@ def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, ve
                 if (mask >> i) & 1:
                     px += velocity_x[i]
                     py += velocity_y[i]
-            stopped = _geometric(cell_uniform(seed, step, site, 10), p, n) if p > 0 else 0
-            if q > 0:
+            collision = n >= 2
+            stopped = 0
+            if collision and p > 0:
+                stopped = _geometric(cell_uniform(seed, step, site, 10), p, n)
+            if collision and q > 0:
                 left_out = _geometric(cell_uniform(seed, step, site, 11), q, n)
                 bits = mask
                 for t in range(left_out):
@@ -70,7 +91,7 @@ def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, ve
                                 bits &= ~(1 << i)
                                 break
                             pick -= 1
-            if k > 0 and cell_uniform(seed, step, site, 12) < k:
+            if collision and k > 0 and cell_uniform(seed, step, site, 12) < k:
                 j = horizontal[int(cell_uniform(seed, step, site, 13) * horizontal.size)]
                 px = velocity_x[j]
                 py = velocity_y[j]
@@ -79,21 +100,14 @@ def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, ve
                 py += velocity_y[gravity]
             movers = n - stopped
             new_mask = np.int64(0)
-            found = movers == 0
-            if 0 <= px + x_offset < x_size and 0 <= py + y_offset < y_size:
-                for m in range(movers, 0, -1):
-                    index = (m * x_size + px + x_offset) * y_size + py + y_offset
-                    size = class_count[index]
-                    if size > 0:
-                        pick = int(cell_uniform(seed, step, site, 15) * size)
-                        new_mask = np.int64(class_masks[class_start[index] + pick])
-                        found = True
-                        break
-            if not found:
-                # momentum cannot be conserved: the movers leave in random directions
-                size = count_start[movers + 1] - count_start[movers]
-                pick = int(cell_uniform(seed, step, site, 16) * size)
-                new_mask = np.int64(class_masks[count_start[movers] + pick])
+            if movers > 0:
+                px = min(max(px, -x_offset), x_offset)
+                py = min(max(py, -y_offset), y_offset)
+                index = (movers * x_size + px + x_offset) * y_size + py + y_offset
+                ties = nearest_count[index]
+                key = nearest_keys[index, int(cell_uniform(seed, step, site, 15) * ties)]
+                pick = int(cell_uniform(seed, step, site, 16) * class_count[key])
+                new_mask = np.int64(class_masks[class_start[key] + pick])
             moving[r, c] = new_mask
             rest[r, c] += n - popcount[new_mask]
 
@@ -112,19 +126,92 @@ def _neighbour(r, c, i, row_step, column_step, rows, columns, periodic):
 
 
 @numba.njit(cache=True)
-def move_rest(moving, rest, new_rest, kind, seed, step, h, g, row_step, column_step, nearest,
-              down, fall, periodic, flow, popcount):
+def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, step, h, g,
+              capacity, row_step, column_step, nearest, down, periodic, flow, popcount):
     """First propagation step: particles at rest move to empty neighbouring sites.
 
-    Extra particles at rest (more than one per site) scatter to a random empty nearest
-    neighbour; with probability h the last one moves (still at rest) to an empty site in
-    one of the ``down`` directions; otherwise, with probability g, a particle at rest
-    above an empty site starts to fall in direction ``fall`` (gravity on resting grains,
-    our addition: without it a resting fill never starts to flow). Returns the particles
-    that left through an open outlet.
+    Each site with particles at rest proposes at most one move of a resting particle
+    (``proposal``: direction, -1 none):
+
+    * more than ``capacity`` at rest: one extra particle is "scattered randomly to the
+      nearest empty sites with low numbers of particles" -- to the least occupied of the
+      six nearest neighbours with room at rest (ties broken at random);
+    * otherwise, with probability h, one moves (still at rest) to the site in a random
+      direction of ``down`` if that site is empty (no particle at all).
+
+    A site receiving several proposals accepts the one with the highest hashed priority
+    (an open outlet accepts all; they leave the system). Extra resting particles whose
+    proposal failed leave in random free velocity directions (the thesis: "particles
+    moved in random directions"). A resting particle that made no proposal starts to fall
+    with probability g towards a random empty site below (the velocity of that ``down``
+    direction; our addition -- the thesis applies g at collisions only, which never starts
+    a resting fill). Returns the particles that left through an open outlet.
     """
     rows, columns = rest.shape
     new_rest[:, :] = rest
+    proposal[:, :] = -1
+    for r in range(rows):
+        for c in range(columns):
+            empty[r, c] = kind[r, c] == 2 or (kind[r, c] == 0 and rest[r, c] == 0
+                                              and moving[r, c] == 0)
+    for r in range(rows):
+        for c in range(columns):
+            count = rest[r, c]
+            if count == 0 or kind[r, c] != 0:
+                continue
+            site = r * columns + c
+            if count > capacity:
+                start = int(cell_uniform(seed, step, site, 30) * nearest.size)
+                lowest = 1 << 30
+                for t in range(nearest.size):
+                    m = nearest[(start + t) % nearest.size]
+                    rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
+                                        periodic)
+                    if rd < 0 or kind[rd, cd] == 1:
+                        continue
+                    there = 0
+                    if kind[rd, cd] == 0:
+                        if rest[rd, cd] >= capacity:
+                            continue
+                        there = rest[rd, cd] + popcount[moving[rd, cd]]
+                    if there < lowest:
+                        lowest = there
+                        proposal[r, c] = m
+            elif h > 0 and cell_uniform(seed, step, site, 31) < h:
+                i = down[int(cell_uniform(seed, step, site, 32) * down.size)]
+                rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
+                if rd >= 0 and empty[rd, cd]:
+                    proposal[r, c] = i
+    # each receiving site accepts the proposal of highest priority
+    accepted[:, :] = 0
+    for r in range(rows):
+        for c in range(columns):
+            if kind[r, c] == 1:
+                continue
+            best = np.uint64(0)
+            winner = -1
+            for i in range(12):
+                rs = r - row_step[i]
+                if periodic:
+                    rs %= rows
+                elif rs < 0 or rs >= rows:
+                    continue
+                cs = c - column_step[rs & 1, i]
+                if cs < 0 or cs >= columns or proposal[rs, cs] != i:
+                    continue
+                if kind[r, c] == 2:
+                    accepted[rs, cs] = 1
+                    continue
+                priority = np.uint64(cell_uniform(seed, step, rs * columns + cs, 34)
+                                     * 1.8e19) | np.uint64(1)
+                if priority > best:
+                    best = priority
+                    winner = i
+            if winner >= 0:
+                rs = r - row_step[winner]
+                if periodic:
+                    rs %= rows
+                accepted[rs, c - column_step[rs & 1, winner]] = 1
     out = 0
     for r in range(rows):
         for c in range(columns):
@@ -132,75 +219,74 @@ def move_rest(moving, rest, new_rest, kind, seed, step, h, g, row_step, column_s
             if count == 0 or kind[r, c] != 0:
                 continue
             site = r * columns + c
-            here = count + popcount[moving[r, c]]
-            for e in range(count):
-                if e < count - 1:
-                    # "scattered to the nearest empty sites with low numbers of particles":
-                    # one extra particle per step goes to the least occupied neighbour
-                    if e > 0:
-                        continue
-                    start = int(cell_uniform(seed, step, site, 30) * nearest.size)
-                    i = -1
-                    lowest = here - 1
-                    for t in range(nearest.size):
-                        m = nearest[(start + t) % nearest.size]
-                        rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
-                                            periodic)
-                        if rd < 0 or kind[rd, cd] == 1:
-                            continue
-                        there = rest[rd, cd] + popcount[moving[rd, cd]]
-                        if kind[rd, cd] == 2:
-                            there = 0
-                        if there < lowest:
-                            lowest = there
-                            i = m
-                    if i < 0:
-                        continue
-                elif h > 0 and cell_uniform(seed, step, site, 31) < h:
-                    i = down[int(cell_uniform(seed, step, site, 32) * down.size)]
+            i = proposal[r, c]
+            if i >= 0 and accepted[r, c]:
+                rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
+                new_rest[r, c] -= 1
+                if kind[rd, cd] == 2:
+                    out += 1
                 else:
-                    i = -1
-                if i >= 0:
-                    rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
-                    if rd < 0:
-                        continue
-                    destination = kind[rd, cd]
-                    if destination == 2:
-                        new_rest[r, c] -= 1
-                        out += 1
-                    elif destination == 0 and (e < count - 1 or (rest[rd, cd] == 0
-                                                                  and moving[rd, cd] == 0)):
-                        new_rest[r, c] -= 1
-                        new_rest[rd, cd] += 1
-                        flow[rd, cd] += 1
-                elif g > 0 and (np.int64(moving[r, c]) >> fall) & 1 == 0:
-                    if cell_uniform(seed, step, site, 33) < g:
-                        below = False
-                        for j in down:
-                            rd, cd = _neighbour(r, c, j, row_step, column_step, rows, columns,
-                                                periodic)
-                            if rd >= 0 and kind[rd, cd] != 1 and rest[rd, cd] == 0 and \
-                                    moving[rd, cd] == 0:
-                                below = True
-                        if below:
-                            new_rest[r, c] -= 1
-                            moving[r, c] = np.int64(moving[r, c]) | (1 << fall)
+                    new_rest[rd, cd] += 1
+                    flow[rd, cd] += 1
+                continue
+            if count > capacity:
+                # no room nearby: the extra particles leave in random free directions
+                extra = count - capacity
+                for t in range(extra):
+                    mask = np.int64(moving[r, c])
+                    free = 12 - popcount[mask]
+                    if free == 0:
+                        break
+                    pick = int(cell_uniform(seed, step, site, 35 + t) * free)
+                    for m in range(12):
+                        if (mask >> m) & 1 == 0:
+                            if pick == 0:
+                                moving[r, c] = mask | (1 << m)
+                                new_rest[r, c] -= 1
+                                break
+                            pick -= 1
+            elif i < 0 and g > 0 and cell_uniform(seed, step, site, 33) < g:
+                mask = np.int64(moving[r, c])
+                free = 0
+                for j in down:
+                    rd, cd = _neighbour(r, c, j, row_step, column_step, rows, columns, periodic)
+                    if (mask >> j) & 1 == 0 and rd >= 0 and empty[rd, cd]:
+                        free += 1
+                if free > 0:
+                    pick = int(cell_uniform(seed, step, site, 36) * free)
+                    for j in down:
+                        rd, cd = _neighbour(r, c, j, row_step, column_step, rows, columns,
+                                            periodic)
+                        if (mask >> j) & 1 == 0 and rd >= 0 and empty[rd, cd]:
+                            if pick == 0:
+                                moving[r, c] = mask | (1 << j)
+                                new_rest[r, c] -= 1
+                                break
+                            pick -= 1
     return out
 
 
 @numba.njit(cache=True)
-def stream(moving, new_moving, rest, kind, reflect, seed, step, b, stop_at_walls, row_step,
-           column_step, periodic, flow):
+def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, step, p, b,
+           stop_at_walls, capacity, row_step, column_step, periodic, flow):
     """Second propagation step: moving particles hop to the neighbour their velocity
-    points at; at a wall they reflect specularly (``reflect``), or with probability b
-    bounce in a random direction (wall model 1) or stop (wall model 2, the one used for
-    the silo, Sect. A.5). Returns the particles that left through an open outlet."""
+    points at. At a wall they reflect specularly (``reflect``), or with probability b
+    bounce in a random direction (wall model 1, after Peng & Herrmann) or stop at the
+    wall (wall model 2, the one used for the silo, Sect. A.5; the stopped particle joins
+    those at rest and is scattered in the next first propagation step). A fluid site
+    holding ``capacity`` particles at rest excludes moving particles: they bounce straight
+    back (``opposite``). A particle whose outgoing direction is already taken comes to
+    rest. ``rest`` is updated in place. Returns the particles that left through an open
+    outlet."""
     rows, columns = moving.shape
     new_moving[:, :] = 0
     out = 0
     for r in range(rows):
         for c in range(columns):
-            if kind[r, c] != 0:
+            blocked[r, c] = kind[r, c] == 0 and rest[r, c] >= capacity
+    for r in range(rows):
+        for c in range(columns):
+            if kind[r, c] != 0 or blocked[r, c]:
                 continue
             arrived = 0
             for i in range(12):
@@ -229,27 +315,35 @@ def stream(moving, new_moving, rest, kind, reflect, seed, step, b, stop_at_walls
                     out += 1
                     continue
                 if target == 0:
-                    continue
-                j = np.int64(reflect[r, c, i])
-                if b > 0 and cell_uniform(seed, step, site, 40 + i) < b:
-                    if stop_at_walls:
+                    if not blocked[rd, cd]:
+                        continue
+                    # a collision with a resting particle: inelastic (it stops) with
+                    # probability p, otherwise it bounces straight back
+                    if p > 0 and cell_uniform(seed, step, site, 70 + i) < p:
                         rest[r, c] += 1
                         continue
-                    free = 0
-                    for m in range(12):
-                        rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
-                                            periodic)
-                        if rd >= 0 and kind[rd, cd] == 0:
-                            free += 1
-                    pick = int(cell_uniform(seed, step, site, 60 + i) * free)
-                    for m in range(12):
-                        rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
-                                            periodic)
-                        if rd >= 0 and kind[rd, cd] == 0:
-                            if pick == 0:
-                                j = m
-                                break
-                            pick -= 1
+                    j = np.int64(opposite[i])
+                else:
+                    j = np.int64(reflect[r, c, i])
+                    if b > 0 and cell_uniform(seed, step, site, 40 + i) < b:
+                        if stop_at_walls:
+                            rest[r, c] += 1
+                            continue
+                        free = 0
+                        for m in range(12):
+                            rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
+                                                periodic)
+                            if rd >= 0 and kind[rd, cd] == 0:
+                                free += 1
+                        pick = int(cell_uniform(seed, step, site, 60 + i) * free)
+                        for m in range(12):
+                            rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
+                                                periodic)
+                            if rd >= 0 and kind[rd, cd] == 0:
+                                if pick == 0:
+                                    j = m
+                                    break
+                                pick -= 1
                 if (np.int64(new_moving[r, c]) >> j) & 1:
                     rest[r, c] += 1
                 else:

@@ -169,6 +169,10 @@ def run_gas(setup: GasSetup, scenario, out: Path, progress: bool) -> dict:
         spectrum = analysis.density_spectrum(profiles[len(profiles) // 4:], spacing)
         summary["density_variance"] = spectrum["variance"]
         summary["density_spectrum_slope"] = spectrum["slope"]
+        summary["density_low_wavenumber_power"] = float(np.mean(spectrum["power"][1:6]))
+        series = analysis.density_spectrum(profiles[len(profiles) // 4:].T, record)
+        summary["density_frequency_spectrum_slope"] = series["slope"]
+        summary["density_low_frequency_power"] = float(np.mean(series["power"][1:6]))
         np.savetxt(out / "density_spectrum.csv",
                    np.column_stack([spectrum["wavenumber"], spectrum["power"]]),
                    delimiter=",", header="wavenumber_per_m,power", comments="")

@@ -5,13 +5,22 @@ Velocities (Fig. A.24a, our numbering): 0-5 to the six nearest neighbours at
 330 degrees (speed sqrt(3)), plus rest. Momenta are kept in integer units
 (x = X/2, y = Y sqrt(3)/2) so the collision table conserves momentum exactly.
 
+Exclusion (Sect. A.4: "each particle at each site had 13 Boolean states ... the number of
+particles per site had a maximum value of 13"): at most one particle per velocity
+direction and at most ``rest_capacity`` (default 1, the thesis's Boolean rest state v0)
+at rest. Particles stopped beyond that (by p or at a rough wall) are scattered to the
+nearest empty sites in the first propagation step, or leave in random directions when
+there is no room; a site full at rest reflects arriving moving particles back.
+
 Parameters (all in [0, 1]): p stops n particles per collision (p^(n+1) < r < p^n),
 q leaves l particles out of the resultant momentum, b wall roughness (``wall_model``
 "stop": stopped at the wall with probability b, the variant used for silos; "random":
 bounce in a random direction with probability b, after Peng & Herrmann 1994), k replaces
 the resultant by a random near-horizontal direction (internal friction), g adds the
-downward direction 270 degrees at a collision, h moves resting particles down into an
-empty site (directions 240, 270, 300 and 210, 330 degrees).
+downward direction 270 degrees at a collision (and starts a resting particle falling
+into an empty site below, our addition), h moves resting particles down into an empty
+site (directions 240, 270, 300 and 210, 330 degrees; the 210/330 moves make 30 degrees
+the steepest stable slope, the lattice angle of repose of Fig. A.41).
 """
 
 from __future__ import annotations
@@ -30,6 +39,7 @@ NEAREST = np.arange(6, dtype=np.int64)
 HORIZONTAL = np.array([0, 3, 6, 8, 9, 11], np.int64)   # k: near-horizontal directions
 DOWN = np.array([4, 5, 10, 9, 11], np.int64)           # h: downward directions
 FALL = 10                                              # g: straight down (second neighbour)
+OPPOSITE = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8], np.int64)
 X_OFFSET, Y_OFFSET = 12, 8
 X_SIZE, Y_SIZE = 2 * X_OFFSET + 1, 2 * Y_OFFSET + 1
 
@@ -75,6 +85,46 @@ def collision_table():
     count_start = np.searchsorted(popcount[order], np.arange(14)).astype(np.int64)
     return (popcount.astype(np.int64), class_start, class_count,
             masks[order].astype(np.uint16), count_start)
+
+
+def nearest_classes(class_count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each (particles m, momentum X, Y): the classes of m particles nearest in momentum.
+
+    The collision keeps the momentum exactly when the lattice has a configuration of m
+    particles with it (always when p = q = k = g = 0); otherwise (after stops, left-out
+    particles, gravity or friction) it takes the configuration whose momentum is nearest
+    in the Euclidean norm of physical units, where fewer movers (the others at rest, v0,
+    momentum 0) are candidates too; among equally near ones the most movers win, and the
+    remaining ties are all kept and drawn at random, so no direction is preferred.
+
+    Returns
+    -------
+    count : (13 * X_SIZE * Y_SIZE,) int64
+        Number of tied nearest classes (0 for m = 0).
+    keys : (13 * X_SIZE * Y_SIZE, T) int64
+        Their class indices (into ``class_start``/``class_count``).
+    """
+    size = X_SIZE * Y_SIZE
+    X, Y = np.meshgrid(np.arange(X_SIZE) - X_OFFSET, np.arange(Y_SIZE) - Y_OFFSET,
+                       indexing="ij")
+    x, y = X.ravel() / 2.0, Y.ravel() * math.sqrt(3.0) / 2.0
+    lists = [[] for _ in range(13 * size)]
+    for m in range(1, 13):
+        # m movers, or fewer with the others at rest (momentum 0 is the rest state v0)
+        keys = np.concatenate([j * size + np.flatnonzero(class_count[j * size:(j + 1) * size])
+                               for j in range(m + 1)])
+        local = keys % size
+        d2 = (x[:, None] - x[local]) ** 2 + (y[:, None] - y[local]) ** 2
+        d2 = np.round(d2, 9) * 16 - keys // size          # nearest, then most movers
+        for a in range(size):
+            best = d2[a].min()
+            lists[m * size + a] = keys[d2[a] == best].tolist()
+    width = max(len(item) for item in lists)
+    count = np.array([len(item) for item in lists], np.int64)
+    keys = np.zeros((13 * size, width), np.int64)
+    for a, item in enumerate(lists):
+        keys[a, :len(item)] = item
+    return count, keys
 
 
 def reflection_table(kind: np.ndarray, periodic: bool) -> np.ndarray:
@@ -137,11 +187,14 @@ class LatticeGas:
         The two wall-roughness variants of Sect. A.4.
     periodic : bool
         Periodic in the vertical direction (the channel of Fig. A.42; even row count).
+    rest_capacity : int
+        Particles at rest a site may hold after the first propagation step (default 1:
+        the thesis's single Boolean rest state; Peng & Herrmann also use one).
     """
 
     def __init__(self, kind: np.ndarray, seed: int = 1, p: float = 0.2, q: float = 0.2,
                  b: float = 0.05, k: float = 0.05, g: float = 0.2, h: float = 0.05,
-                 wall_model: str = "stop", periodic: bool = False):
+                 wall_model: str = "stop", periodic: bool = False, rest_capacity: int = 1):
         for name, value in (("p", p), ("q", q), ("b", b), ("k", k), ("g", g), ("h", h)):
             if not 0.0 <= value <= 1.0:
                 raise InputError(f"automaton.{name} must be in [0, 1] (got {value!r})")
@@ -151,6 +204,9 @@ class LatticeGas:
             raise InputError(f"automaton.wall_model must be 'stop' or 'random' (got {wall_model!r})")
         if periodic and kind.shape[0] % 2:
             raise InputError(f"a periodic channel needs an even number of rows (got {kind.shape[0]})")
+        if int(rest_capacity) != rest_capacity or not 1 <= rest_capacity <= 13:
+            raise InputError(f"rest_capacity must be an integer in [1, 13] (got {rest_capacity!r})")
+        self.capacity = int(rest_capacity)
         self.kind = np.ascontiguousarray(kind, dtype=np.int8)
         self.sink = self.kind == 2
         self.seed, self.periodic = int(seed), bool(periodic)
@@ -160,8 +216,12 @@ class LatticeGas:
         self.rest = np.zeros(kind.shape, np.int16)
         self._new_moving = np.zeros_like(self.moving)
         self._new_rest = np.zeros_like(self.rest)
+        self._proposal = np.zeros(kind.shape, np.int8)
+        self._accepted = np.zeros(kind.shape, np.uint8)
+        self._scratch = np.zeros(kind.shape, np.uint8)
         self.flow = np.zeros(kind.shape, np.int64)
         self.tables = collision_table()
+        self.nearest = nearest_classes(self.tables[2])
         self.row_step, self.column_step = lattice_steps()
         self.reflect = reflection_table(np.where(self.sink, 1, self.kind), periodic)
         self.step = 0
@@ -178,12 +238,20 @@ class LatticeGas:
         self._apply_outlet()
 
     def fill(self, region: np.ndarray, density: float = 1.0) -> None:
-        """Put particles at rest in ``region``: ``density`` per site on average."""
+        """Put particles at rest in ``region``: ``density`` per site on average.
+
+        ``density`` is at most ``rest_capacity`` (particles per site); with the default
+        capacity 1 each site of ``region`` is occupied with probability ``density``.
+        """
+        if not 0 < density <= self.capacity:
+            raise InputError(f"automaton.fill_density must be in (0, {self.capacity}] "
+                             f"particles per site (got {density!r})")
         rng = np.random.default_rng(self.seed)
         region = region & (self.kind == 0)
         whole = int(density)
         extra = rng.random(self.rest.shape) < density - whole
-        self.rest[region] += (whole + extra[region]).astype(np.int16)
+        self.rest[region] = np.minimum(self.rest[region] + whole + extra[region],
+                                       self.capacity).astype(np.int16)
 
     def add(self, site: tuple[int, int], count: int = 1) -> None:
         """Add ``count`` particles at rest at ``site`` (the sandpile feed)."""
@@ -205,11 +273,11 @@ class LatticeGas:
 
     def collide(self) -> None:
         """Only the collision step (used to check conservation)."""
-        popcount, start, count, masks, count_start = self.tables
+        popcount, start, count, masks, _ = self.tables
         _kernels_gas.collide(self.moving, self.rest, self.kind, self.seed, self.step, self.p,
                              self.q, self.k, self.g, popcount, VELOCITY_X, VELOCITY_Y, start,
-                             count, masks, count_start, HORIZONTAL, X_OFFSET, Y_OFFSET, X_SIZE,
-                             Y_SIZE, FALL)
+                             count, masks, self.nearest[0], self.nearest[1], HORIZONTAL,
+                             X_OFFSET, Y_OFFSET, X_SIZE, Y_SIZE, FALL)
 
     def advance(self, steps: int = 1, feed: tuple | None = None, feed_rate: float = 0.0) -> int:
         """Collision, rest propagation and streaming, ``steps`` times; return discharged."""
@@ -220,13 +288,17 @@ class LatticeGas:
                 if added:
                     self.add(feed, added)
             self.collide()
-            out += _kernels_gas.move_rest(self.moving, self.rest, self._new_rest, self.kind,
-                                          self.seed, self.step, self.h, self.g, self.row_step,
-                                          self.column_step, NEAREST, DOWN, FALL, self.periodic,
-                                          self.flow, self.tables[0])
-            out += _kernels_gas.stream(self.moving, self._new_moving, self._new_rest, self.kind,
-                                       self.reflect, self.seed, self.step, self.b,
-                                       self.stop_at_walls, self.row_step, self.column_step,
+            out += _kernels_gas.move_rest(self.moving, self.rest, self._new_rest,
+                                          self._proposal, self._accepted, self._scratch,
+                                          self.kind, self.seed, self.step, self.h, self.g,
+                                          self.capacity, self.row_step, self.column_step,
+                                          NEAREST, DOWN, self.periodic, self.flow,
+                                          self.tables[0])
+            out += _kernels_gas.stream(self.moving, self._new_moving, self._new_rest,
+                                       self._scratch, self.kind, self.reflect, OPPOSITE,
+                                       self.seed, self.step, self.p, self.b,
+                                       self.stop_at_walls,
+                                       self.capacity, self.row_step, self.column_step,
                                        self.periodic, self.flow)
             self.moving, self._new_moving = self._new_moving, self.moving
             self.rest, self._new_rest = self._new_rest, self.rest

@@ -104,7 +104,7 @@ class AutomatonTable(Strict):
     wall_model: Literal["stop", "random"] | None = None
     fill_steps: int | None = Field(default=None, ge=0)
     settle_steps: int | None = Field(default=None, ge=0)
-    fill_density: float | None = Field(default=None, gt=0, le=13)
+    fill_density: float | None = Field(default=None, gt=0, le=1)
     feed_rate: float | None = Field(default=None, gt=0)
 
     @model_validator(mode="after")
