@@ -135,13 +135,15 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
 
     * more than ``capacity`` at rest: one extra particle is "scattered randomly to the
       nearest empty sites with low numbers of particles" -- to the least occupied of the
-      six nearest neighbours with room at rest (ties broken at random);
+      six nearest neighbours with room at rest (ties broken at random); inside a packed
+      bed, with no room nearby, it is squeezed up to the upper-left or upper-right
+      neighbour (our choice: otherwise it stays trapped and the bed compacts);
     * otherwise, with probability h, one moves (still at rest) to the site in a random
       direction of ``down`` if that site is empty (no particle at all).
 
     A site receiving several proposals accepts the one with the highest hashed priority
-    (an open outlet accepts all; they leave the system). Extra resting particles whose
-    proposal failed leave in random free velocity directions (the thesis: "particles
+    (an open outlet accepts all; they leave the system). Extra resting particles with no
+    fluid site to go to leave in random free velocity directions (the thesis: "particles
     moved in random directions"). A resting particle that made no proposal starts to fall
     with probability g towards a random empty site below (the velocity of that ``down``
     direction; our addition -- the thesis applies g at collisions only, which never starts
@@ -177,6 +179,17 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                     if there < lowest:
                         lowest = there
                         proposal[r, c] = m
+                if proposal[r, c] < 0:
+                    # no room nearby (inside a packed bed): the extra particle is squeezed
+                    # upwards, to the upper-left or upper-right neighbour (our choice)
+                    pick = int(cell_uniform(seed, step, site, 37) * 2)
+                    for t in range(2):
+                        m = 1 + (pick + t) % 2
+                        rd, cd = _neighbour(r, c, m, row_step, column_step, rows, columns,
+                                            periodic)
+                        if rd >= 0 and kind[rd, cd] == 0:
+                            proposal[r, c] = m
+                            break
             elif h > 0 and cell_uniform(seed, step, site, 31) < h:
                 i = down[int(cell_uniform(seed, step, site, 32) * down.size)]
                 rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
@@ -229,8 +242,8 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                     new_rest[rd, cd] += 1
                     flow[rd, cd] += 1
                 continue
-            if count > capacity:
-                # no room nearby: the extra particles leave in random free directions
+            if count > capacity and i < 0:
+                # no room and nothing above: the extra particles leave in random directions
                 extra = count - capacity
                 for t in range(extra):
                     mask = np.int64(moving[r, c])
@@ -245,7 +258,8 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                                 new_rest[r, c] -= 1
                                 break
                             pick -= 1
-            elif i < 0 and g > 0 and cell_uniform(seed, step, site, 33) < g:
+            elif count <= capacity and i < 0 and g > 0 and \
+                    cell_uniform(seed, step, site, 33) < g:
                 mask = np.int64(moving[r, c])
                 free = 0
                 for j in down:
