@@ -98,3 +98,10 @@ frames = 5
     summary = json.loads((out / "summary.json").read_text())
     assert summary["mass_balance_ok"] and summary["discharged"] > 0
     assert (out / "discharge.gif").is_file() and (out / "flow_counts.npy").is_file()
+
+
+def test_help_says_the_silo_kernels_are_serial(capsys):
+    with pytest.raises(SystemExit):
+        main(["silo", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "silo kernels" in text and "serial" in text and "--threads has no effect" in text

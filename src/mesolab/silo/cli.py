@@ -14,8 +14,14 @@ from pathlib import Path
 from mesolab.config import read_toml
 
 
+SERIAL_NOTE = ("note: the silo kernels (void automaton and lattice gas) are serial; "
+               "--threads has no effect on silo runs, and results never depend on it. "
+               "No checkpoint/--resume: silo runs take seconds to minutes.")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``mesolab silo``."""
+    parser.epilog = SERIAL_NOTE
     parser.add_argument("scenario", metavar="SCENARIO.toml",
                         help="silo scenario: [silo], [automaton], [run] tables (SI units)")
     parser.add_argument("--out", metavar="DIR", default=None,
