@@ -273,6 +273,15 @@ class LatticeRun:
                 poisson = float(-np.polyfit(strain[elastic], lateral[elastic], 1)[0])
         s = self.state
         steps = s.step
+        from mesolab.lattice.material import PHASE_NAMES
+
+        def by_phase(mask):
+            counts = np.bincount(s.phase[mask], minlength=len(self.materials))
+            names = PHASE_NAMES if len(self.materials) > 1 else ("material",)
+            return {names[k] if k < len(names) else str(k): int(c)
+                    for k, c in enumerate(counts)}
+
+        aggregates = getattr(self.specimen, "aggregates", None)
         return {
             "scenario": self.scenario.model_dump(mode="json"),
             "test": self.scenario.loading.test,
@@ -294,6 +303,12 @@ class LatticeRun:
             "bytes_per_beam": s.nbytes() / s.n_beams,
             "stress_scale_lambda": self.calibration.factor,
             "dimension": s.dimension,
+            "beams_by_phase": by_phase(np.ones(s.n_beams, dtype=bool)),
+            "broken_by_phase": by_phase(~s.alive),
+            "aggregate_fraction": (float(aggregates.fraction) if aggregates is not None
+                                   else None),
+            "aggregate_count": (int(len(aggregates.diameters)) if aggregates is not None
+                                else None),
         }
 
     def write_plots(self) -> None:

@@ -12,7 +12,8 @@ from pydantic import Field
 
 from mesolab.config import Strict, read_toml, validate
 from mesolab.errors import InputError
-from mesolab.lattice.material import Material
+from mesolab.lattice.material import PHASE_NAMES, Material
+from mesolab.specimen.aggregates import AggregatesConfig
 from mesolab.specimen.build import SpecimenConfig
 
 #: S_critical of Eq. 4.26: steps needed to take a beam from rest to eps_min.
@@ -43,6 +44,25 @@ class OutputConfig(Strict):
     checkpoint_seconds: float = Field(30.0, gt=0)  # wall time between checkpoints
 
 
+class PhasesConfig(Strict):
+    """The ``[phases]`` table of a multi-phase (concrete) specimen (Sect. 2.2, 5.2-5.8).
+
+    ``preset`` names a material set of Chapter 5 (``mesolab.specimen.presets``:
+    "three-phase" is Table 5.6, "three-phase-5.5", "two-phase", "one-phase", ...);
+    ``[phases.matrix]``, ``[phases.aggregate]`` and ``[phases.bond]`` take the keys of
+    ``[material]`` and override the preset's values key by key.
+    """
+
+    preset: str | None = None
+    matrix: Material
+    aggregate: Material
+    bond: Material
+
+    def materials(self) -> list[Material]:
+        """Materials by phase id: matrix, aggregate, bond."""
+        return [self.matrix, self.aggregate, self.bond]
+
+
 class Scenario(Strict):
     """A whole lattice scenario."""
 
@@ -50,20 +70,77 @@ class Scenario(Strict):
     material: Material = Field(default_factory=Material)
     loading: LoadingConfig = Field(default_factory=LoadingConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
+    phases: PhasesConfig | None = None
+    aggregates: AggregatesConfig | None = None
+
+    def materials(self) -> list[Material]:
+        """The phase materials, in phase-id order (one entry for one-phase specimens)."""
+        return self.phases.materials() if self.phases else [self.material]
 
 
 TABLES = {"specimen": SpecimenConfig, "material": Material, "loading": LoadingConfig,
           "output": OutputConfig}
 
 
+def _parse_phases(table: dict, aggregates_table: dict | None):
+    """Merge ``[phases]`` over its preset; returns (PhasesConfig, AggregatesConfig)."""
+    from mesolab.specimen.presets import PRESET_NAMES, get_preset
+
+    if not isinstance(table, dict):
+        raise InputError(f"phases must be a table (got {table!r})")
+    unknown = sorted(set(table) - {"preset", *PHASE_NAMES})
+    if unknown:
+        raise InputError(f"phases.{unknown[0]} is not a known key (expected preset, "
+                         f"{', '.join(PHASE_NAMES)})")
+    name = table.get("preset")
+    base: dict[str, dict] = {}
+    preset_aggregates = None
+    if name is not None:
+        if not isinstance(name, str) or name.strip().lower() not in PRESET_NAMES:
+            raise InputError(f"phases.preset must be one of {', '.join(PRESET_NAMES)} "
+                             f"(got {name!r})")
+        preset = get_preset(name)
+        base = {k: v.model_dump() for k, v in preset.phases.items()}
+        preset_aggregates = preset.aggregates
+    merged = {}
+    for phase in PHASE_NAMES:
+        override = table.get(phase, {})
+        if not isinstance(override, dict):
+            raise InputError(f"phases.{phase} must be a table (got {override!r})")
+        values = dict(base.get(phase, base.get("matrix", {})))
+        if phase not in base and phase not in table and name is None:
+            raise InputError(f"phases.{phase} is missing (give it or a phases.preset)")
+        values.update(override)
+        merged[phase] = validate(Material, values, prefix=f"phases.{phase}")
+    phases = PhasesConfig(preset=name, **merged)
+    values = preset_aggregates.model_dump() if preset_aggregates is not None else {}
+    if aggregates_table is not None:
+        if not isinstance(aggregates_table, dict):
+            raise InputError(f"aggregates must be a table (got {aggregates_table!r})")
+        values.update(aggregates_table)
+    elif preset_aggregates is None:
+        raise InputError("aggregates table is missing: a specimen with [phases] needs "
+                         "[aggregates] (grading, fraction, d_min, d_max, seed)")
+    return phases, validate(AggregatesConfig, values, prefix="aggregates")
+
+
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
-    unknown = sorted(set(data) - set(TABLES))
+    known = set(TABLES) | {"phases", "aggregates"}
+    unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(f"{unknown[0]} is not a known table (expected one of "
-                         f"{', '.join(TABLES)})")
+                         f"{', '.join(sorted(known))})")
     tables = {name: validate(model, data.get(name, {}), prefix=name)
               for name, model in TABLES.items()}
+    if "phases" in data:
+        if "material" in data:
+            raise InputError("give either [material] (one phase) or [phases] (aggregate, "
+                             "matrix, bond), not both")
+        tables["phases"], tables["aggregates"] = _parse_phases(data["phases"],
+                                                               data.get("aggregates"))
+    elif "aggregates" in data:
+        raise InputError("aggregates need [phases] (e.g. phases.preset = 'three-phase')")
     return Scenario(**tables)
 
 

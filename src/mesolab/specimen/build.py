@@ -85,6 +85,7 @@ class Specimen:
     size: tuple
     cell: float
     phase: np.ndarray | None = None
+    aggregates: object | None = None  # mesolab.specimen.aggregates.Aggregates
 
     @property
     def dimension(self) -> int:
