@@ -85,7 +85,7 @@ def main() -> None:
     beams_1mm = results["3d"]["beams"] * scale
     springs_1mm = results["3d"]["springs"] * scale
     spring_rate = results["3d"]["spring_updates_per_second_2t"]
-    steps_1mm = 2 * small["steps"] * 0.0033 / 0.001 * (0.001 / 0.0033)  # t scales with g
+    steps_1mm = 2 * small["steps"] * 0.0033 / 0.001  # t = g eps_min / 500: steps ~ L / g
     seconds_1mm = steps_1mm * springs_1mm * (1 + results["3d"]["beams"] / results["3d"]["springs"]) / spring_rate
     print(f"projected 10 cm cube at 1 mm: {beams_1mm / 1e6:.1f} M beams, "
           f"{results['3d']['bytes_per_beam'] * beams_1mm / 1e9:.1f} GB, {steps_1mm:.0f} steps, "
