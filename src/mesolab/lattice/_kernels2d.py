@@ -23,10 +23,14 @@ import numba
 import numpy as np
 from numba import prange
 
+from mesolab.lattice._kernels_nonlocal import nonlocal_strain
+
 # Columns of the material table (see mesolab.lattice.material.TABLE_COLUMNS).
 K_L, K_B_TENSION, K_B_COMPRESSION, K_T, EPS_MIN, EPS_MAX, YOUNG = range(7)
 # Boundary group modes.
 ALONG_AXIS, FULL_VECTOR, ROTATION = 0, 1, 2
+#: ``criterion`` of beam_pass for the local fracture rule (no non-local strain)
+LOCAL = np.zeros(0)
 
 
 @numba.njit(cache=True, inline="always")
@@ -119,10 +123,12 @@ def spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, n
 
 @numba.njit(cache=True, parallel=True)
 def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction, alive,
-              phase, table, live_degree, bend_end, align, weight, broken_step):
+              phase, table, live_degree, bend_end, align, weight, broken_step, criterion):
     """Fracture check, then longitudinal D and bending B terms of each beam (Eq. 4.6-4.12).
 
     ``align[i]`` is the weighted deformation displacement of end B; end A gets minus it.
+    ``criterion``: strains that decide removal (the non-local strain, Sect. 4.6); an
+    empty array means the local strain.
     """
     for i in prange(node_a.shape[0]):
         if not alive[i]:
@@ -131,7 +137,8 @@ def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction,
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        if fracture and (strain > table[m, EPS_MIN] or strain < -table[m, EPS_MAX]):
+        check = criterion[i] if criterion.shape[0] > 0 else strain
+        if fracture and (check > table[m, EPS_MIN] or check < -table[m, EPS_MAX]):
             alive[i] = False
             broken_step[i] = step
             continue
@@ -251,7 +258,39 @@ def run_steps(n_steps, first_step, fracture, node_indptr, node_beams, spring_ind
                     direction, alive, live_degree, bend_end)
         beam_pass(first_step + k, fracture, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend_end, align, weight,
-                  broken_step)
+                  broken_step, LOCAL)
+        node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align,
+                  weight, node_group, group_mode, group_vector, group_axis, group_centre,
+                  group_angle, position, displacement, live_degree)
+        geometry_pass(node_a, node_b, position, displacement, alive, length, direction,
+                      translation, rotation)
+
+
+@numba.njit(cache=True, parallel=True)
+def local_strain_pass(initial_length, length, alive, out):
+    """Local strain (d - d0)/d0 of every live beam into ``out`` (float64)."""
+    for i in prange(initial_length.shape[0]):
+        out[i] = (length[i] - initial_length[i]) / initial_length[i] if alive[i] else 0.0
+
+
+@numba.njit(cache=True)
+def run_steps_nonlocal(n_steps, first_step, fracture, node_indptr, node_beams,
+                       spring_indptr, spring_angle0, node_a, node_b, initial_length, length,
+                       direction, translation, rotation, alive, phase, table, live_degree,
+                       bend_end, align, weight, broken_step, node_group, group_mode,
+                       group_vector, group_axis, group_centre, group_angle, position,
+                       displacement, nl_indptr, nl_indices, nl_weight, local, criterion):
+    """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6, Eq. 4.20),
+    recomputed every step from the current lengths and directions just before the beam
+    pass (``local`` and ``criterion`` are float64 scratch arrays of one entry per beam)."""
+    for k in range(n_steps):
+        spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, node_b,
+                    direction, alive, live_degree, bend_end)
+        local_strain_pass(initial_length, length, alive, local)
+        nonlocal_strain(local, direction, alive, nl_indptr, nl_indices, nl_weight, criterion)
+        beam_pass(first_step + k, fracture, node_a, node_b, initial_length, length,
+                  direction, alive, phase, table, live_degree, bend_end, align, weight,
+                  broken_step, criterion)
         node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align,
                   weight, node_group, group_mode, group_vector, group_axis, group_centre,
                   group_angle, position, displacement, live_degree)

@@ -35,6 +35,8 @@ import numpy as np
 from numba import prange
 
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
+from mesolab.lattice._kernels2d import LOCAL, local_strain_pass
+from mesolab.lattice._kernels_nonlocal import nonlocal_strain
 from mesolab.lattice._kernels2d import (
     ALONG_AXIS,
     EPS_MAX,
@@ -207,8 +209,12 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
 @numba.njit(cache=True, parallel=True)
 def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, direction,
               alive, phase, table, live_degree, bend, twist, omega, align, weight,
-              broken_step, omega_total):
-    """Fracture check, then D, B and T terms; ``align`` is end B's share (A: minus)."""
+              broken_step, omega_total, criterion):
+    """Fracture check, then D, B and T terms; ``align`` is end B's share (A: minus).
+
+    ``criterion``: strains that decide removal (the non-local strain, Sect. 4.6); an
+    empty array means the local strain.
+    """
     for i in prange(node_a.shape[0]):
         if not alive[i]:
             continue
@@ -216,7 +222,8 @@ def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, d
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        if fracture and (strain > table[m, EPS_MIN] or strain < -table[m, EPS_MAX]):
+        check = criterion[i] if criterion.shape[0] > 0 else strain
+        if fracture and (check > table[m, EPS_MIN] or check < -table[m, EPS_MAX]):
             alive[i] = False
             broken_step[i] = step
             omega_total[i] = 0.0
@@ -406,7 +413,32 @@ def run_steps(n_steps, first_step, fracture, torsion, node_indptr, node_beams,
                     live_degree, bend, twist, omega)
         beam_pass(first_step + k, fracture, torsion, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend, twist, omega, align,
-                  weight, broken_step, omega_total)
+                  weight, broken_step, omega_total, LOCAL)
+        node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align,
+                  weight, node_group, group_mode, group_vector, group_axis, group_centre,
+                  group_angle, position, displacement, live_degree)
+        geometry_pass(node_a, node_b, position, displacement, alive, length, direction,
+                      other, omega_total, translation, rotation)
+
+
+@numba.njit(cache=True)
+def run_steps_nonlocal(n_steps, first_step, fracture, torsion, node_indptr, node_beams,
+                       spring_indptr, angle0, last_cross, beta0, last_delta, swirl, node_a,
+                       node_b, initial_length, length, direction, other, translation,
+                       rotation, alive, phase, table, live_degree, bend, twist, omega,
+                       omega_total, align, weight, broken_step, node_group, group_mode,
+                       group_vector, group_axis, group_centre, group_angle, position,
+                       displacement, nl_indptr, nl_indices, nl_weight, local, criterion):
+    """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6)."""
+    for k in range(n_steps):
+        spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
+                    beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
+                    live_degree, bend, twist, omega)
+        local_strain_pass(initial_length, length, alive, local)
+        nonlocal_strain(local, direction, alive, nl_indptr, nl_indices, nl_weight, criterion)
+        beam_pass(first_step + k, fracture, torsion, node_a, node_b, initial_length, length,
+                  direction, alive, phase, table, live_degree, bend, twist, omega, align,
+                  weight, broken_step, omega_total, criterion)
         node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, align,
                   weight, node_group, group_mode, group_vector, group_axis, group_centre,
                   group_angle, position, displacement, live_degree)

@@ -95,10 +95,14 @@ class Lattice:
     boundary : Boundary
     fracture : bool
         False: beams are never removed (elastic runs, e.g. Poisson's ratio).
+    nonlocal_ : NonlocalConfig or None
+        When given (``length`` l_c, ``radius_factor``), removal is decided by the
+        non-local strain of Eq. 4.20, recomputed every step inside the compiled loop from
+        neighbour lists built once on the initial beam centres (mesolab.lattice.nonlocal_).
     """
 
     def __init__(self, state: LatticeState, materials: list[Material], boundary: Boundary,
-                 fracture: bool = True):
+                 fracture: bool = True, nonlocal_=None):
         if state.phase.size and int(state.phase.max()) >= len(materials):
             raise InputError(f"beam phase {int(state.phase.max())} has no material "
                              f"(got {len(materials)} materials)")
@@ -107,6 +111,16 @@ class Lattice:
         self.table = material_table(self.materials)
         self.boundary = boundary
         self.fracture = bool(fracture)
+        self.nonlocal_args: tuple = ()
+        if nonlocal_ is not None:
+            from mesolab.lattice.nonlocal_ import build_neighbours
+
+            centres = 0.5 * (state.position[state.node_a] + state.position[state.node_b])
+            self.neighbours = build_neighbours(centres, state.initial_length,
+                                               nonlocal_.length, nonlocal_.radius_factor)
+            n = state.n_beams
+            self.nonlocal_args = (self.neighbours.indptr, self.neighbours.indices,
+                                  self.neighbours.weight, np.zeros(n), np.zeros(n))
 
     def advance(self, n_steps: int) -> None:
         """Run ``n_steps`` steps of the model (Eq. 4.10-4.12) in compiled code."""
@@ -118,16 +132,18 @@ class Lattice:
                       ("vector", "axis", "centre", "angle"))
         table = self.table.astype(float_type)
         if s.dimension == 2:
-            _kernels2d.run_steps(
+            kernel = (_kernels2d.run_steps_nonlocal if self.nonlocal_args
+                      else _kernels2d.run_steps)
+            kernel(
                 n_steps, s.step, self.fracture, s.node_indptr, s.node_beams,
                 s.spring_indptr, s.spring_angle0, s.node_a, s.node_b, s.initial_length,
                 s.length, s.direction, s.translation, s.rotation, s.alive, s.phase, table,
                 s.live_degree, s.bend_end, s.align, s.weight, s.broken_step, b.node_group,
-                b.mode, *group, s.position, s.displacement)
+                b.mode, *group, s.position, s.displacement, *self.nonlocal_args)
         else:
             from mesolab.lattice import state3d
 
-            state3d.run_steps(self, n_steps, table, group)
+            state3d.run_steps(self, n_steps, table, group, self.nonlocal_args)
         s.step += n_steps
 
     # -- measurements used everywhere -------------------------------------------------

@@ -31,6 +31,14 @@ from mesolab.record.vtk import write_snapshot
 from mesolab.specimen.build import build_specimen
 
 CURVE_HEADER = ("step", "strain", "stress", "lateral_strain", "broken_beams")
+#: curve.csv of the force-measured tests (forces in N, displacements in m)
+FORCE_HEADERS = {
+    "three_point_bending": ("step", "deflection", "force"),
+    "nooru_mohamed": ("step", "tension_displacement", "tension_force",
+                      "shear_displacement", "shear_force", "broken_beams"),
+}
+#: Nooru-Mohamed path shear forces for the 50 mm thick prism, N (Sect. 5.1, [111])
+NM_PATH_FORCE = {"4a": 5.0e3, "4b": 10.0e3, "4c": 27.38e3}
 BROKEN_HEADER = ("step", "beam", "x", "y", "z", "phase", "strain")
 RESULT_FILES = ("summary.json", "curve.csv", "broken.csv", "checkpoint.npz")
 
@@ -73,7 +81,8 @@ class LatticeRun:
         position = self.specimen.position
         axis = scenario.loading.resolved_axis(spec.dimension)
         self.setup = build_setup(scenario.loading.test, position, self.specimen.size, axis,
-                                 scenario.loading.edges, self.increment, spec.cell)
+                                 scenario.loading.edges, self.increment, spec.cell,
+                                 loading=scenario.loading)
         if spec.rotation is not None and spec.rotation.angle != 0.0:
             matrix = rotation_matrix(spec.dimension, spec.rotation.axis, spec.rotation.angle)
             position = position @ matrix.T
@@ -81,7 +90,8 @@ class LatticeRun:
         self.state = build_state(position, self.specimen.beams, phase, dtype=dtype)
         self.initial_position = self.state.position.copy()
         self.lattice = Lattice(self.state, self.materials, self.setup.boundary,
-                               fracture=scenario.loading.fracture)
+                               fracture=scenario.loading.fracture,
+                               nonlocal_=scenario.nonlocal_)
         self.gauge = SpecimenGauge(self.lattice, self.setup)
         self.calibration = StressCalibration(scenario.loading.test, eps_min / 8.0,
                                              self.gauge.shear_norm)
@@ -89,6 +99,62 @@ class LatticeRun:
         self.broken_rows: list[tuple] = []
         self.wall_time = 0.0
         self.sign = -1.0 if scenario.loading.test == "compression" else 1.0
+        self._init_forces()
+
+    # -- forces (bending, Nooru-Mohamed) ---------------------------------------------
+    def _init_forces(self) -> None:
+        from mesolab.analysis.forces import GroupForce, force_area
+        from mesolab.loading.control import ForceControl
+
+        self.force_rows: list[tuple] = []
+        self.meters = {}
+        self.controller = None
+        if not self.setup.force_groups:
+            return
+        point, normal, area = self.setup.force_section
+        self.force_factor = force_area(self.state, self.lattice.table, point, normal, area)
+        self.meters = {name: GroupForce(self.state, self.lattice.table, nodes, d,
+                                        self.force_factor)
+                       for name, (nodes, d) in self.setup.force_groups.items()}
+        if self.setup.kind == "nooru_mohamed":
+            loading = self.scenario.loading
+            from mesolab.loading.geometry import nooru_mohamed_dimensions
+
+            thickness = nooru_mohamed_dimensions(loading)["thickness"]
+            target = (loading.shear_force if loading.shear_force is not None
+                      else NM_PATH_FORCE[loading.path] * thickness / 0.05)
+            self.controller = ForceControl(target, loading.shear_rate * self.increment)
+
+    def group_displacement(self, name: str) -> float:
+        nodes, d = self.setup.force_groups[name]
+        s = self.state
+        return float(np.mean((s.position[nodes] - self.initial_position[nodes]) @ d))
+
+    def _record_forces(self) -> None:
+        if not self.meters:
+            return
+        step = self.state.step
+        if self.setup.kind == "three_point_bending":
+            self.force_rows.append((step, self.group_displacement("load"),
+                                    self.meters["load"].measure()))
+        else:
+            self.force_rows.append((step, self.group_displacement("tension"),
+                                    self.meters["tension"].measure(),
+                                    self.group_displacement("shear"),
+                                    self.meters["shear"].measure(),
+                                    int(self.state.n_beams - np.count_nonzero(self.state.alive))))
+
+    def _control(self, steps: int) -> None:
+        """Set the shear group's increment (force control) and start tension once held."""
+        if self.controller is None:
+            return
+        row = self.force_rows[-1]
+        b, groups = self.lattice.boundary, self.setup.groups
+        shear_dir = self.setup.force_groups["shear"][1]
+        increment = self.controller.next_increment(row[4], row[3], steps)
+        b.vector[groups["shear"]] = increment * shear_dir
+        if self.controller.phase == "hold":
+            b.vector[groups["tension"]] = self.increment * self.setup.load_direction
 
     # -- checkpoints ----------------------------------------------------------------
     def _echo(self) -> str:
@@ -101,9 +167,12 @@ class LatticeRun:
                                     r.lateral_strain, r.broken_beams] for r in self.rows],
                                   dtype=np.float64).reshape(-1, 6)
         arrays["broken_rows"] = np.array(self.broken_rows, dtype=np.float64).reshape(-1, 7)
+        width = len(FORCE_HEADERS.get(self.setup.kind, ())) or 1
+        arrays["force_rows"] = np.array(self.force_rows, dtype=np.float64).reshape(-1, width)
         arrays["meta"] = np.array(json.dumps({
             "step": self.state.step, "wall_time": self.wall_time, "scenario": self._echo(),
-            "calibration": self.calibration.state(), "dimension": self.state.dimension}))
+            "calibration": self.calibration.state(), "dimension": self.state.dimension,
+            "controller": self.controller.state() if self.controller else None}))
         save_npz(self.out / "checkpoint.npz", arrays)
 
     def load_checkpoint(self) -> None:
@@ -115,6 +184,7 @@ class LatticeRun:
                              "different scenario; resume with the same file")
         rows = arrays.pop("rows")
         broken = arrays.pop("broken_rows")
+        forces = arrays.pop("force_rows", np.zeros((0, 0)))
         boundary = {k: arrays.pop(k) for k in list(arrays) if k.startswith("boundary_")}
         restored = LatticeState.from_arrays(arrays, meta["dimension"], meta["step"])
         for name, value in restored.arrays().items():
@@ -126,6 +196,10 @@ class LatticeRun:
         self.broken_rows = [(int(r[0]), int(r[1]), r[2], r[3], r[4], int(r[5]), r[6])
                             for r in broken]
         self.calibration.restore(meta["calibration"])
+        self.force_rows = [tuple(int(v) if k in (0, 5) else float(v) for k, v in enumerate(r))
+                           for r in forces]
+        if self.controller is not None and meta.get("controller"):
+            self.controller.restore(meta["controller"])
         self.wall_time = float(meta["wall_time"])
 
     # -- recording ------------------------------------------------------------------
@@ -156,6 +230,10 @@ class LatticeRun:
         return row
 
     def write_tables(self) -> None:
+        if self.meters:
+            write_csv(self.out / "curve.csv", FORCE_HEADERS[self.setup.kind], self.force_rows)
+            write_csv(self.out / "broken.csv", BROKEN_HEADER, self.broken_rows)
+            return
         stress = self.stresses()
         write_csv(self.out / "curve.csv", CURVE_HEADER,
                   ((r.step, r.strain, float(stress[k]), r.lateral_strain, r.broken_beams)
@@ -173,6 +251,8 @@ class LatticeRun:
         loading = self.scenario.loading
         if self.state.step >= loading.max_steps:
             return "max_steps"
+        if self.meters:
+            return self._should_stop_force()
         row = self.rows[-1]
         if abs(row.strain) >= loading.max_strain:
             return "max_strain"
@@ -185,12 +265,38 @@ class LatticeRun:
             return "no_beams_left"
         return None
 
+    def _should_stop_force(self) -> str | None:
+        loading = self.scenario.loading
+        rows = np.asarray(self.force_rows, dtype=float)
+        broken = self.state.n_beams - np.count_nonzero(self.state.alive)
+        if self.setup.kind == "three_point_bending":
+            from mesolab.loading.geometry import bending_dimensions
+
+            dims = bending_dimensions(loading)
+            limit = loading.max_deflection or dims["depth"] / 200
+            displacement, force = rows[:, 1], rows[:, 2]
+        else:
+            if self.controller.failed(rows[-1, 4]):
+                return "shear_failure_before_target"
+            limit = loading.max_strain * self.setup.gauge_length
+            displacement, force = rows[:, 1], rows[:, 2]
+        if displacement[-1] >= limit:
+            return "max_deflection" if self.setup.kind == "three_point_bending" else "max_strain"
+        peak = int(np.argmax(force))
+        if (broken > 0 and peak < len(force) - 1 and force[peak] > 0
+                and force[-1] < loading.stop_at_fraction_of_peak * force[peak]):
+            return "force_below_fraction_of_peak"
+        if np.count_nonzero(self.state.alive) == 0:
+            return "no_beams_left"
+        return None
+
     def run(self, resume: bool = False) -> dict:
         """Run to a stop rule; returns the summary (also written to summary.json)."""
         if resume:
             self.load_checkpoint()
         else:
             self.rows.append(self.gauge.measure())
+            self._record_forces()
             self.write_vtk()
         every = self.scenario.output.every
         vtk_every = self.scenario.output.vtk_every
@@ -221,8 +327,10 @@ class LatticeRun:
                 if vtk_every:
                     chunk = min(chunk, vtk_every - self.state.step % vtk_every)
                 before = self.state.step
+                self._control(chunk)
                 self.lattice.advance(chunk)
                 row = self._record(before)
+                self._record_forces()
                 bar.update(min(chunk, max(0, expected - bar.n)))
                 bar.set_postfix(stress=f"{self.calibration.stress(row.raw_stress)/1e6:.3g} MPa",
                                 broken=row.broken_beams, refresh=False)
@@ -282,7 +390,8 @@ class LatticeRun:
                     for k, c in enumerate(counts)}
 
         aggregates = getattr(self.specimen, "aggregates", None)
-        return {
+        extra = self.force_summary()
+        return extra | {
             "scenario": self.scenario.model_dump(mode="json"),
             "test": self.scenario.loading.test,
             "peak_stress": float(stress[peak]),
@@ -311,7 +420,40 @@ class LatticeRun:
                                 else None),
         }
 
+    def force_summary(self) -> dict:
+        """peak_force (N) and its deflection (bending); tension and shear (NM)."""
+        if not self.meters:
+            return {}
+        rows = np.asarray(self.force_rows, dtype=float)
+        out = {"force_area_factor_m2": self.force_factor}
+        if self.setup.kind == "three_point_bending":
+            peak = int(np.argmax(rows[:, 2]))
+            out.update(peak_force=float(rows[peak, 2]),
+                       deflection_at_peak=float(rows[peak, 1]))
+        else:
+            peak = int(np.argmax(rows[:, 2]))
+            hold = [k for k, r in enumerate(rows) if r[1] > 0]
+            out.update(peak_force=float(rows[peak, 2]),
+                       tension_displacement_at_peak=float(rows[peak, 1]),
+                       shear_force_target=self.controller.target,
+                       shear_force_held_mean=(float(np.mean(rows[hold, 4])) if hold
+                                              else float("nan")),
+                       shear_force_max=float(rows[:, 4].max()),
+                       control_phase=self.controller.phase)
+        return out
+
     def write_plots(self) -> None:
+        if self.meters:
+            rows = np.asarray(self.force_rows, dtype=float)
+            title = f"{self.scenario.specimen.dimension}D {self.scenario.loading.test}"
+            xlabel = ("deflection [mm]" if self.setup.kind == "three_point_bending"
+                      else "tension displacement [mm]")
+            plots.plot_curve(self.out / "curve.png", rows[:, 1] * 1e3, rows[:, 2], title,
+                             xlabel=xlabel, ylabel="force [kN]", scale=1e-3)
+            s = self.state
+            plots.plot_cracks(self.out / "cracks.png", s.position, s.node_a, s.node_b,
+                              s.phase, s.alive, s.broken_step, title)
+            return
         strain = [r.strain for r in self.rows]
         title = f"{self.scenario.specimen.dimension}D {self.scenario.loading.test}"
         ylabel = "shear stress [MPa]" if self.scenario.loading.test == "shear" else "stress [MPa]"

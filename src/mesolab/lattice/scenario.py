@@ -23,7 +23,8 @@ S_CRITICAL = 500
 class LoadingConfig(Strict):
     """The ``[loading]`` table: test, edges, increment and stop rules (Ch. 5)."""
 
-    test: Literal["tension", "compression", "shear", "torsion"] = "tension"
+    test: Literal["tension", "compression", "shear", "torsion", "three_point_bending",
+                  "nooru_mohamed"] = "tension"
     edges: Literal["smooth", "rough"] = "smooth"
     axis: Literal["x", "y", "z"] | None = None  # default: y in 2D, z in 3D
     step: float | Literal["auto"] = "auto"  # m per step (rad per step for torsion)
@@ -31,9 +32,32 @@ class LoadingConfig(Strict):
     stop_at_fraction_of_peak: float = Field(0.2, gt=0, lt=1)
     max_steps: int = Field(200_000, ge=1)
     fracture: bool = True
+    # three-point bending (Sect. 5.7, Fig. 3.13) and Nooru-Mohamed (Sect. 5.1, Fig. 5.9):
+    # the specimen box and its notches follow from these keys (see mesolab.loading.geometry)
+    depth: float | None = Field(None, gt=0)  # D, m (bending: beam depth; NM: side, 0.2)
+    span: float | None = Field(None, gt=0)  # m, default 3 D
+    overhang: float | None = Field(None, ge=0)  # m beyond each support, default D/4
+    thickness: float | None = Field(None, gt=0)  # m: out-of-plane (2D force) or 3D depth
+    notch_depth: float | None = Field(None, gt=0)  # m (bending: D/10; NM: 25 mm)
+    notch_width: float | None = Field(None, gt=0)  # m (bending: 3 mm; NM: 5 mm)
+    max_deflection: float | None = Field(None, gt=0)  # m, bending stop (default D/200)
+    path: Literal["4a", "4b", "4c"] | None = None  # Nooru-Mohamed load path
+    shear_force: float | None = Field(None, gt=0)  # N, overrides the path's value
+    shear_rate: float = Field(1.0, gt=0)  # NM shear ramp: displacement per step / step
 
     def resolved_axis(self, dimension: int) -> str:
         return self.axis or ("y" if dimension == 2 else "z")
+
+
+class NonlocalConfig(Strict):
+    """The ``[nonlocal]`` table: fracture decided by the non-local strain (Sect. 4.6).
+
+    ``length`` is l_c of Eq. 4.21 (m); beams whose centres lie within
+    ``radius_factor * length`` are averaged (3 l_c in the thesis).
+    """
+
+    length: float = Field(gt=0)
+    radius_factor: float = Field(3.0, gt=0, le=6)
 
 
 class OutputConfig(Strict):
@@ -72,6 +96,9 @@ class Scenario(Strict):
     output: OutputConfig = Field(default_factory=OutputConfig)
     phases: PhasesConfig | None = None
     aggregates: AggregatesConfig | None = None
+    nonlocal_: NonlocalConfig | None = Field(None, alias="nonlocal")
+
+    model_config = {**Strict.model_config, "populate_by_name": True}
 
     def materials(self) -> list[Material]:
         """The phase materials, in phase-id order (one entry for one-phase specimens)."""
@@ -126,7 +153,7 @@ def _parse_phases(table: dict, aggregates_table: dict | None):
 
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
-    known = set(TABLES) | {"phases", "aggregates"}
+    known = set(TABLES) | {"phases", "aggregates", "nonlocal"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(f"{unknown[0]} is not a known table (expected one of "
@@ -141,6 +168,11 @@ def parse_scenario(data: dict) -> Scenario:
                                                                data.get("aggregates"))
     elif "aggregates" in data:
         raise InputError("aggregates need [phases] (e.g. phases.preset = 'three-phase')")
+    if "nonlocal" in data:
+        tables["nonlocal_"] = validate(NonlocalConfig, data["nonlocal"], prefix="nonlocal")
+    from mesolab.loading.geometry import derive_specimen
+
+    tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])
     return Scenario(**tables)
 
 

@@ -124,14 +124,19 @@ def initialise(state) -> None:
     }
 
 
-def run_steps(lattice, n_steps: int, table: np.ndarray, group: tuple) -> None:
-    """Advance a 3D lattice ``n_steps`` steps (called by ``Lattice.advance``)."""
+def run_steps(lattice, n_steps: int, table: np.ndarray, group: tuple,
+              nonlocal_args: tuple = ()) -> None:
+    """Advance a 3D lattice ``n_steps`` steps (called by ``Lattice.advance``);
+    ``nonlocal_args`` (neighbour CSR, weights, two scratch arrays) switch on the
+    non-local fracture criterion."""
     s, b, e = lattice.state, lattice.boundary, lattice.state.extra
     torsion = bool(np.any(table[:, _kernels3d.K_T] > 0))
-    _kernels3d.run_steps(
+    kernel = _kernels3d.run_steps_nonlocal if nonlocal_args else _kernels3d.run_steps
+    kernel(
         n_steps, s.step, lattice.fracture, torsion, s.node_indptr, s.node_beams,
         s.spring_indptr, s.spring_angle0, e["last_cross"], e["beta0"],
         e["last_delta"], e["swirl"], s.node_a, s.node_b, s.initial_length, s.length,
         s.direction, e["other"], s.translation, s.rotation, s.alive, s.phase, table,
         s.live_degree, e["bend"], e["twist"], s.bend_end, e["omega_total"], s.align,
-        s.weight, s.broken_step, b.node_group, b.mode, *group, s.position, s.displacement)
+        s.weight, s.broken_step, b.node_group, b.mode, *group, s.position, s.displacement,
+        *nonlocal_args)

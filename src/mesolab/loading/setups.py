@@ -55,6 +55,13 @@ class Setup:
     lateral: list = field(default_factory=list)
     section_point: np.ndarray | None = None
     increment: float = 0.0
+    #: named reaction groups for force output: name -> (nodes, unit direction of the
+    #: force the machine applies), see mesolab.analysis.forces
+    force_groups: dict = field(default_factory=dict)
+    #: the section (point, unit normal, area m^2) that fixes the beam-force scale
+    force_section: tuple | None = None
+    #: boundary group index per role ("load", "shear", "tension", ...)
+    groups: dict = field(default_factory=dict)
 
 
 def face_nodes(position: np.ndarray, axis: int, value: float, tolerance: float) -> np.ndarray:
@@ -63,7 +70,7 @@ def face_nodes(position: np.ndarray, axis: int, value: float, tolerance: float) 
 
 
 def build_setup(kind: str, position: np.ndarray, size, axis: str, edges: str,
-                increment: float, cell: float) -> Setup:
+                increment: float, cell: float, loading=None) -> Setup:
     """Boundary conditions and measurement sets of a test on a box specimen.
 
     Parameters
@@ -82,6 +89,13 @@ def build_setup(kind: str, position: np.ndarray, size, axis: str, edges: str,
     cell : float
         Grid side g, m (tolerance for finding face nodes).
     """
+    if kind in ("three_point_bending", "nooru_mohamed"):
+        from mesolab.loading.tests import bending_setup, nooru_mohamed_setup
+
+        if loading is None:
+            raise InputError(f"loading.test {kind!r} needs the [loading] table")
+        builder = bending_setup if kind == "three_point_bending" else nooru_mohamed_setup
+        return builder(position, size, increment, cell, loading)
     dimension = position.shape[1]
     size = np.asarray(size, float)
     if axis not in AXES or AXES[axis] >= dimension:
@@ -160,4 +174,9 @@ def rotate_setup(setup: Setup, matrix: np.ndarray) -> Setup:
     setup.face_normal = matrix @ setup.face_normal
     setup.section_point = matrix @ setup.section_point
     setup.lateral = [(lo, hi, matrix @ n, w) for lo, hi, n, w in setup.lateral]
+    setup.force_groups = {k: (nodes, matrix @ d) for k, (nodes, d) in
+                          setup.force_groups.items()}
+    if setup.force_section is not None:
+        point, normal, area = setup.force_section
+        setup.force_section = (matrix @ point, matrix @ normal, area)
     return setup

@@ -1,0 +1,116 @@
+"""Boundary groups of the three-point bending and Nooru-Mohamed tests (Sect. 5.1, 5.7).
+
+Three-point bending (Fig. 3.13): the supports and the load are small node groups, as in
+a test with narrow steel rollers: nodes of the bottom face within ``1.5 g`` of each
+support line (the left one a pin: both directions held; the right one a roller: only
+the vertical held) and nodes of the top face within ``1.5 g`` of mid-span, moved down by
+one increment per step (displacement control, smooth: only the vertical imposed).
+
+Nooru-Mohamed (Fig. 5.9, after [111]): the bottom face is glued (held fully); the top
+face is pulled up (displacement control, horizontal free) once the shear force has been
+reached; the shear force is applied to the left face above the notch (pushed in +x,
+displacement increment set by the force controller, mesolab.loading.control) and
+reacted by the right face below the notch (held in x). Nodes on two faces belong to the
+top or bottom group.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mesolab.errors import InputError
+from mesolab.lattice.model import ALONG_AXIS, FULL_VECTOR, Boundary
+from mesolab.loading.geometry import bending_dimensions, nooru_mohamed_dimensions
+
+#: half-width of the support and load node groups, in cells g
+GROUP_HALF_WIDTH = 1.5
+
+
+def _face(position, axis, value, tolerance):
+    return np.flatnonzero(np.abs(position[:, axis] - value) <= tolerance)
+
+
+def _section_area(size, dimension, width, thickness):
+    """Cross-section area of width ``width``: 2D x thickness, 3D x the third side."""
+    return width * (thickness if dimension == 2 else float(size[2]))
+
+
+def bending_setup(position: np.ndarray, size, increment: float, cell: float, loading):
+    """Setup of a notched beam in three-point bending (deflection-controlled)."""
+    from mesolab.loading.setups import Setup
+
+    dims = bending_dimensions(loading)
+    dimension = position.shape[1]
+    size = np.asarray(size, float)
+    tolerance = 1e-6 * cell
+    half = GROUP_HALF_WIDTH * cell
+    bottom = _face(position, 1, 0.0, tolerance)
+    top = _face(position, 1, size[1], tolerance)
+    left = bottom[np.abs(position[bottom, 0] - dims["overhang"]) <= half]
+    right = bottom[np.abs(position[bottom, 0] - dims["overhang"] - dims["span"]) <= half]
+    load = top[np.abs(position[top, 0] - size[0] / 2) <= half]
+    for name, nodes in (("left support", left), ("right support", right), ("load", load)):
+        if len(nodes) == 0:
+            raise InputError(f"no nodes found for the {name} of the bending test; use a "
+                             f"finer specimen.cell (got {cell})")
+    up = np.eye(dimension)[1]
+    boundary = Boundary.empty(len(position), dimension)
+    boundary.add_group(left, FULL_VECTOR, vector=np.zeros(dimension))
+    boundary.add_group(right, ALONG_AXIS, vector=np.zeros(dimension), axis=up)
+    load_group = boundary.add_group(load, ALONG_AXIS, vector=-increment * up, axis=up)
+    held = np.concatenate((left, right))
+    section = np.zeros(dimension)
+    section[0] = dims["overhang"] + dims["span"] / 4
+    section[1] = size[1] / 2
+    if dimension == 3:
+        section[2] = size[2] / 2
+    normal = np.eye(dimension)[0]
+    return Setup(kind="three_point_bending", boundary=boundary, load_direction=-up,
+                 face_normal=normal, gauge_length=float(size[1]), held=held, moving=load,
+                 section_point=np.array([size[0] / 2, *section[1:]]),
+                 increment=increment,
+                 force_groups={"load": (load, -up)},
+                 force_section=(section, normal,
+                                _section_area(size, dimension, dims["depth"],
+                                              dims["thickness"])),
+                 groups={"load": load_group})
+
+
+def nooru_mohamed_setup(position: np.ndarray, size, increment: float, cell: float,
+                        loading):
+    """Setup of the double-notched Nooru-Mohamed prism (shear, then tension)."""
+    from mesolab.loading.setups import Setup
+
+    dims = nooru_mohamed_dimensions(loading)
+    dimension = position.shape[1]
+    size = np.asarray(size, float)
+    tolerance = 1e-6 * cell
+    side = dims["side"]
+    bottom = _face(position, 1, 0.0, tolerance)
+    top = _face(position, 1, side, tolerance)
+    ends = np.concatenate((bottom, top))
+    left = np.setdiff1d(_face(position, 0, 0.0, tolerance), ends)
+    right = np.setdiff1d(_face(position, 0, side, tolerance), ends)
+    gap = dims["notch_width"] / 2
+    shear = left[position[left, 1] > side / 2 + gap]
+    reaction = right[position[right, 1] < side / 2 - gap]
+    if min(len(bottom), len(top), len(shear), len(reaction)) == 0:
+        raise InputError(f"no nodes on a loaded face of the Nooru-Mohamed specimen; use a "
+                         f"finer specimen.cell (got {cell})")
+    up = np.eye(dimension)[1]
+    across = np.eye(dimension)[0]
+    boundary = Boundary.empty(len(position), dimension)
+    boundary.add_group(bottom, FULL_VECTOR, vector=np.zeros(dimension))
+    tension_group = boundary.add_group(top, ALONG_AXIS, vector=np.zeros(dimension), axis=up)
+    shear_group = boundary.add_group(shear, ALONG_AXIS, vector=np.zeros(dimension),
+                                     axis=across)
+    boundary.add_group(reaction, ALONG_AXIS, vector=np.zeros(dimension), axis=across)
+    section = 0.5 * size.copy()
+    section[1] = side / 4
+    return Setup(kind="nooru_mohamed", boundary=boundary, load_direction=up,
+                 face_normal=up, gauge_length=side, held=bottom, moving=top,
+                 section_point=0.5 * size, increment=increment,
+                 force_groups={"tension": (top, up), "shear": (shear, across)},
+                 force_section=(section, up, _section_area(size, dimension, side,
+                                                           dims["thickness"])),
+                 groups={"tension": tension_group, "shear": shear_group})

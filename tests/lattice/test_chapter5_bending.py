@@ -1,0 +1,108 @@
+"""Three-point bending and beam forces (Sect. 5.7, Fig. 3.13): fast checks."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from mesolab.analysis.forces import GroupForce, force_area
+from mesolab.errors import InputError
+from mesolab.lattice.runner import LatticeRun, prepare_output
+from mesolab.lattice.scenario import parse_scenario
+from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+from lattice_helpers import make_lattice
+
+BEAM = {
+    "specimen": {"dimension": 2, "cell": 0.004, "seed": 2},
+    "material": {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2},
+    "loading": {"test": "three_point_bending", "depth": 0.04, "thickness": 0.04,
+                "max_deflection": 6e-5, "stop_at_fraction_of_peak": 0.5},
+    "output": {"every": 100, "vtk_every": 0},
+}
+
+
+def run(data, out):
+    scenario = parse_scenario(data)
+    prepare_output(out, resume=False, overwrite=True)
+    specimen, materials, phase = materials_and_phases(scenario)
+    runner = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                        specimen=specimen)
+    return runner, runner.run()
+
+
+@pytest.fixture(scope="module")
+def bent(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bending")
+    runner, summary = run(BEAM, out)
+    return runner, summary, out
+
+
+def test_geometry_follows_the_loading_keys():
+    scenario = parse_scenario(BEAM)
+    assert scenario.specimen.size == pytest.approx([0.04 * 3.5, 0.04])
+    (notch,) = scenario.specimen.notches
+    assert notch.depth == pytest.approx(0.004) and notch.width == pytest.approx(0.003)
+    assert notch.x == pytest.approx(0.07) and notch.y == 0.0
+
+
+def test_inconsistent_size_and_misplaced_keys_are_refused():
+    bad = json.loads(json.dumps(BEAM))
+    bad["specimen"]["size"] = [0.1, 0.1]
+    with pytest.raises(InputError, match="specimen.size must be"):
+        parse_scenario(bad)
+    bad = json.loads(json.dumps(BEAM))
+    del bad["loading"]["depth"]
+    with pytest.raises(InputError, match="loading.depth is required"):
+        parse_scenario(bad)
+    with pytest.raises(InputError, match="loading.span applies only"):
+        parse_scenario({"loading": {"test": "tension", "span": 0.1}})
+
+
+def test_curve_has_deflection_and_force_and_a_peak(bent):
+    runner, summary, out = bent
+    with open(out / "curve.csv") as handle:
+        rows = list(csv.reader(handle))
+    assert rows[0] == ["step", "deflection", "force"]
+    data = np.array(rows[1:], float)
+    assert np.all(np.diff(data[:, 1]) > 0)  # deflection grows under displacement control
+    assert summary["peak_force"] == pytest.approx(data[:, 2].max())
+    assert summary["peak_force"] > 0
+    peak = int(np.argmax(data[:, 2]))
+    assert summary["broken_beams"] > 0 and peak < len(data) - 1
+    # before any beam breaks the beam is linear: force proportional to deflection
+    early = data[1:len(data) // 6]
+    slope = early[:, 2] / early[:, 1]
+    assert np.ptp(slope[len(slope) // 2:]) < 0.2 * slope[-1]
+
+
+def test_crack_starts_at_the_notch(bent):
+    runner, summary, out = bent
+    data = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
+    first = data[: max(3, len(data) // 5)]
+    length, depth = runner.specimen.size
+    assert np.all(np.abs(first[:, 2] - length / 2) < 3 * 0.004)
+    assert np.all(first[:, 3] < depth / 2)
+
+
+def test_group_force_matches_section_stress_in_tension():
+    """The force on the pulled face over its area equals the stress of stress.py (the
+    calibrated lambda includes lateral contraction, the force scale the affine one)."""
+    from mesolab.analysis.stress import SpecimenGauge, StressCalibration
+
+    lattice, setup = make_lattice(size=[12.0, 12.0], fracture=False)
+    s = lattice.state
+    area = 12.0 * 1.0  # width x unit thickness
+    factor = force_area(s, lattice.table, setup.section_point, setup.face_normal, area)
+    meter = GroupForce(s, lattice.table, setup.moving, setup.face_normal, factor)
+    gauge = SpecimenGauge(lattice, setup)
+    calibration = StressCalibration("tension", 1.0, gauge.shear_norm)
+    for _ in range(30):
+        lattice.advance(100)
+        calibration.update(gauge.measure())
+    stress = calibration.stress(gauge.measure().raw_stress)
+    assert meter.measure() / area == pytest.approx(stress, rel=0.15)
+    assert meter.measure() > 0
