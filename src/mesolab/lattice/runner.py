@@ -276,7 +276,7 @@ class LatticeRun:
             limit = loading.max_deflection or dims["depth"] / 200
             displacement, force = rows[:, 1], rows[:, 2]
         else:
-            if self.controller.failed(rows[-1, 4]):
+            if broken > 0 and self.controller.failed(rows[-1, 4]):
                 return "shear_failure_before_target"
             limit = loading.max_strain * self.setup.gauge_length
             displacement, force = rows[:, 1], rows[:, 2]

@@ -7,7 +7,9 @@ group that carries it (Sect. 5.1, Nooru-Mohamed paths "shear force raised ... an
 * ramp: the increment is ``ramp_increment`` per step until the measured force reaches
   the target; the secant stiffness F/u at that moment is kept as the gain's scale;
 * hold: the increment for the next chunk of ``n`` steps is
-  ``gain * (target - F) / (stiffness * n)``, clipped to +-``max_factor * ramp_increment``
+  ``gain * (target - F) / (stiffness * n)`` (gain 0.15: the lattice answers a
+  boundary change only after its deformation wave has crossed, so a larger gain
+  oscillates), clipped to +-``max_factor * ramp_increment``
   so a step never moves a boundary farther than the S_critical rule allows (Eq. 4.26).
 
 The force therefore follows the target to within the change that one chunk of steps
@@ -25,7 +27,7 @@ class ForceControl:
 
     target: float  # N
     ramp_increment: float  # m per step
-    gain: float = 0.5
+    gain: float = 0.15
     max_factor: float = 2.0
     phase: str = "ramp"
     stiffness: float = 0.0  # N/m
@@ -47,7 +49,8 @@ class ForceControl:
 
     def failed(self, force: float, fraction: float = 0.8) -> bool:
         """While ramping: the force has fallen clearly below its maximum (the specimen
-        failed before the target was reached)."""
+        failed before the target was reached; the runner asks only once beams have
+        broken, since the elastic wave makes the early force oscillate)."""
         return self.phase == "ramp" and self.peak > 0 and force < fraction * self.peak
 
     def state(self) -> dict:
