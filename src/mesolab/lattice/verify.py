@@ -1,0 +1,411 @@
+"""``mesolab verify [--quick] [--out DIR]``: the Chapter 5 cases beside the thesis.
+
+Every case is a set of ordinary lattice scenarios; each one is written as
+``DIR/<case>/<run>/scenario.toml`` and reproduced by ``mesolab run`` on that file. The
+report ``DIR/report.md`` puts each measured quantity next to what the thesis reports
+(section numbers), with PASS/FAIL where the thesis gives a number or a trend, and the
+wall time of every case. Nothing here is tuned to the thesis's numbers.
+
+mesolab's stress is normalised so that a one-phase specimen's elastic slope equals E
+(``analysis/stress.py``); the thesis's stress normalisation differs, so its strengths
+(0.7-1.7 MPa) are compared as trends, and strains are compared directly.
+``--quick`` uses smaller specimens, coarser g and fewer seeds than the thesis (listed in
+the report), so its numbers are indicative; the full suite uses larger ones.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true",
+                        help="smaller specimens, coarser g, fewer seeds (a few minutes)")
+    parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
+                        help="output folder (default: mesolab-verify)")
+    parser.add_argument("--only", default=None, metavar="CASES",
+                        help="comma-separated case names to run (default: all)")
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(value)
+
+
+def dump_toml(data: dict) -> str:
+    """TOML text of a scenario (tables of scalars and lists, as the cases use)."""
+    lines = []
+    for table, values in data.items():
+        lines.append(f"[{table}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in values.items()]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def run_scenario(data: dict, out: Path) -> dict:
+    """Write ``out/scenario.toml`` and run it there (the same as ``mesolab run``)."""
+    from mesolab.lattice.runner import LatticeRun, prepare_output
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.toml").write_text(dump_toml(data))
+    scenario = parse_scenario(data)
+    prepare_output(out, resume=False, overwrite=True)
+    specimen, materials, phase = materials_and_phases(scenario)
+    run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                     specimen=specimen)
+    summary = run.run()
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
+    summary["_curve"] = curve
+    summary["_out"] = str(out)
+    return summary
+
+
+def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
+             max_strain=0.002, every=100, dimension=2, grading="fig5.17"):
+    return {
+        "specimen": {"dimension": dimension, "size": list(size), "cell": cell, "seed": seed},
+        "phases": {"preset": "three-phase"},
+        "aggregates": {"grading": grading, "fraction": fraction, "d_min": d_range[0],
+                       "d_max": d_range[1], "seed": seed},
+        "loading": {"test": test, "max_strain": max_strain,
+                    "stop_at_fraction_of_peak": 0.2},
+        "output": {"every": every, "vtk_every": 0},
+    }
+
+
+def ductility(summary: dict) -> float:
+    """Post-peak ductility: strain where the stress has fallen to half its peak over the
+    strain at peak (1: brittle)."""
+    curve = summary["_curve"]
+    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
+    peak = int(np.argmax(stress))
+    after = np.flatnonzero(stress[peak:] < 0.5 * stress[peak])
+    end = peak + after[0] if len(after) else len(stress) - 1
+    return float(strain[end] / strain[peak]) if strain[peak] > 0 else float("nan")
+
+
+def nonlinearity(summary: dict) -> float:
+    """Pre-peak non-linearity: 1 - (peak stress / (E * strain at peak))."""
+    e = summary["young_modulus"]
+    return float(1.0 - summary["peak_stress"] / (e * summary["strain_at_peak"]))
+
+
+def bond_share(summary: dict) -> float:
+    broken = summary["broken_by_phase"]
+    total = sum(broken.values())
+    return broken.get("bond", 0) / total if total else float("nan")
+
+
+# -- the cases ---------------------------------------------------------------------------
+def case_tension_density(out: Path, quick: bool) -> dict:
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
+    fractions = (0.3, 0.45, 0.6)
+    runs = [run_scenario(concrete(size, cell, f, 1), out / f"fraction_{f}")
+            for f in fractions]
+    strength = [r["peak_stress"] for r in runs]
+    nonlin = [nonlinearity(r) for r in runs]
+    strain = [r["strain_at_peak"] for r in runs]
+    bond = [bond_share(r) for r in runs]
+    rows = [(f"fraction {f}: peak stress {s / 1e6:.2f} MPa, strain at peak {e:.2e}, "
+             f"pre-peak non-linearity {n:.2f}, bond share of broken {b:.2f}")
+            for f, s, e, n, b in zip(fractions, strength, strain, nonlin, bond, strict=True)]
+    checks = [
+        ("strength falls with aggregate density (Sect. 5.3)", strength[-1] < strength[0]),
+        ("pre-peak non-linearity falls with density (Sect. 5.3)", nonlin[-1] < nonlin[0]),
+        ("bond fracture dominates at high density (Sect. 5.3)", bond[-1] > 0.5),
+        ("peak strain 0.0002-0.0006 (Sect. 5.3)",
+         all(2e-4 <= e <= 6e-4 for e in strain)),
+    ]
+    return {"title": "Three-phase tension vs aggregate density (Sect. 5.3, Table 5.6)",
+            "thesis": "strength 0.7-1.7 MPa (its own stress scale) falling with density, "
+                      "pre-peak non-linearity falling, bond fracture dominant, peak "
+                      "strain 0.0002-0.0006",
+            "rows": rows, "checks": checks,
+            "plot": [(f"fraction {f}", r) for f, r in zip(fractions, runs, strict=True)]}
+
+
+def case_size_effect(out: Path, quick: bool) -> dict:
+    from mesolab.analysis.size_effect import fit_size_effect, plot_size_effect
+
+    sizes = (0.03, 0.05, 0.08) if quick else (0.05, 0.1, 0.2)
+    seeds = (1, 2) if quick else (1, 2, 3)
+    cell = 0.002 if quick else 0.001
+    results = []
+    for d in sizes:
+        for seed in seeds:
+            r = run_scenario(concrete((d, d), cell, 0.4, seed), out / f"D{d}_seed{seed}")
+            results.append((d, r["peak_stress"], ductility(r)))
+    size = [r[0] for r in results]
+    strength = [r[1] for r in results]
+    mean = {d: np.mean([r[1] for r in results if r[0] == d]) for d in sizes}
+    duct = {d: np.mean([r[2] for r in results if r[0] == d]) for d in sizes}
+    rows = [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} MPa, ductility "
+            f"{duct[d]:.2f} ({len(seeds)} seeds)" for d in sizes]
+    fit_ok = False
+    try:
+        fit = fit_size_effect(size, strength)
+        plot_size_effect(size, strength, fit, out / "size_effect.png")
+        rows.append(f"Eq. 3.6 fit: B f_t = {fit.b_ft / 1e6:.3g} MPa, D0 = "
+                    f"{fit.d0 * 1e3:.3g} mm (+- {fit.d0_error * 1e3:.2g} mm)")
+        fit_ok = True
+    except Exception as error:  # e.g. strengths that do not fall with size
+        rows.append(f"Eq. 3.6 fit not possible: {error}")
+    checks = [("smaller specimens stronger (Sect. 5.4)", mean[sizes[0]] > mean[sizes[-1]]),
+              ("smaller specimens more ductile (Sect. 5.4)", duct[sizes[0]] > duct[sizes[-1]]),
+              ("size-effect law fitted", fit_ok)]
+    return {"title": "Size effect in tension (Sect. 5.4, Eq. 3.6)",
+            "thesis": "smaller specimens stronger and more ductile; experiments: D0 = "
+                      "6.3 mm, B = 81.89 (sand concrete, Fig. 3.19a)",
+            "rows": rows, "checks": checks, "image": "size_effect.png"}
+
+
+def case_nonlocal(out: Path, quick: bool) -> dict:
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
+    lengths = (0.0, 1.0 * cell, 2.0 * cell)
+    runs = []
+    for lc in lengths:
+        data = concrete(size, cell, 0.4, 1)
+        if lc > 0:
+            data["nonlocal"] = {"length": lc}
+        runs.append(run_scenario(data, out / f"lc_{lc * 1e3:.1f}mm"))
+    strength = [r["peak_stress"] for r in runs]
+    strain = [r["strain_at_peak"] for r in runs]
+    duct = [ductility(r) for r in runs]
+    rows = [f"l_c = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak {e:.2e}, "
+            f"ductility {d:.2f}" for lc, s, e, d in zip(lengths, strength, strain, duct,
+                                                       strict=True)]
+    checks = [("strength grows with l_c (Sect. 5.5)", strength[-1] > strength[0]),
+              ("peak strain grows with l_c (Sect. 5.5)", strain[-1] > strain[0]),
+              ("ductility grows with l_c (Sect. 5.5)", duct[-1] > duct[0])]
+    return {"title": "Non-local strain (Sect. 4.6, 5.5)",
+            "thesis": "strength, peak strain and ductility grow with l_c",
+            "rows": rows, "checks": checks,
+            "plot": [(f"l_c {lc * 1e3:.1f} mm", r) for lc, r in zip(lengths, runs,
+                                                                    strict=True)]}
+
+
+def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
+    return {
+        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
+        "phases": {"preset": "three-phase"},
+        "aggregates": {"grading": "fig5.17", "fraction": 0.4, "d_min": d_range[0],
+                       "d_max": d_range[1], "seed": seed},
+        "loading": {"test": "three_point_bending", "depth": depth, "thickness": 0.04,
+                    "max_deflection": depth / 250, "stop_at_fraction_of_peak": 0.4},
+        "output": {"every": 200, "vtk_every": 0},
+    }
+
+
+def case_bending(out: Path, quick: bool) -> dict:
+    cell = 0.004 if quick else 0.002
+    depths = (0.04, 0.08) if quick else (0.08, 0.16)
+    d_range = (0.004, 0.008) if quick else (0.002, 0.008)
+    runs = [run_scenario(bending(d, cell, d_range=d_range), out / f"D{d * 1e3:.0f}mm")
+            for d in depths]
+    rows, brittleness = [], []
+    for d, r in zip(depths, runs, strict=True):
+        curve = r["_curve"]
+        peak = int(np.argmax(curve[:, 2]))
+        after = np.flatnonzero(curve[peak:, 2] < 0.7 * curve[peak, 2])
+        drop = (curve[peak + after[0], 1] - curve[peak, 1]) / curve[peak, 1] if len(
+            after) else float("inf")
+        brittleness.append(drop)
+        broken = np.loadtxt(Path(r["_out"]) / "broken.csv", delimiter=",", skiprows=1,
+                            ndmin=2)
+        first = broken[: max(3, len(broken) // 10)]
+        from_notch = bool(np.all(np.abs(first[:, 2] - r["scenario"]["specimen"]["size"][0]
+                                        / 2) < 0.25 * d))
+        rows.append(f"D = {d * 1e3:.0f} mm: peak force {r['peak_force'] / 1e3:.2f} kN at "
+                    f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm; post-peak "
+                    f"deflection to 70 % of peak / deflection at peak {drop:.2f}; first "
+                    f"broken beams at the notch: {from_notch}")
+        r["_from_notch"] = from_notch
+    checks = [("larger beam carries more force (Sect. 5.7)",
+               runs[1]["peak_force"] > runs[0]["peak_force"]),
+              ("nominal strength falls with size (Sect. 5.7)",
+               runs[1]["peak_force"] / depths[1] < runs[0]["peak_force"] / depths[0]),
+              ("crack starts at the notch (Figs. 5.30, 5.32)",
+               all(r["_from_notch"] for r in runs))]
+    if not quick:
+        checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7)",
+                       abs(runs[0]["peak_force"] - 2.5e3) < 750
+                       and abs(runs[1]["peak_force"] - 4e3) < 1200))
+    return {"title": "Three-point bending (Sect. 5.7, Fig. 3.13)",
+            "thesis": "peak force about 2.5 kN (D = 80 mm) and 4 kN (D = 160 mm), 40 mm "
+                      "thick, the larger beam more brittle, crack from the notch",
+            "rows": rows, "checks": checks,
+            "plot_force": [(f"D = {d * 1e3:.0f} mm", r) for d, r in zip(depths, runs,
+                                                                       strict=True)]}
+
+
+def crack_spread(out: Path, side: float) -> tuple[float, float]:
+    """Spread of the broken beams of the tension phase about the notch line: the RMS of
+    (y - side/2)/side, and the slope of a line fitted to the broken-beam centres."""
+    broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
+    if len(broken) < 3:
+        return float("nan"), float("nan")
+    x, y = broken[:, 2], broken[:, 3]
+    spread = float(np.sqrt(np.mean(((y - side / 2) / side) ** 2)))
+    slope = float(np.polyfit(x, y, 1)[0])
+    return spread, slope
+
+
+def nooru_mohamed(side, cell, p, eps_min, seed=1):
+    return {
+        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
+        "material": {"p": p, "eps_min": eps_min},
+        "loading": {"test": "nooru_mohamed", "path": "4c", "depth": side,
+                    "notch_depth": 0.125 * side, "thickness": 0.05,
+                    "shear_force": 27.38e3 * side / 0.2, "max_strain": 0.004,
+                    "stop_at_fraction_of_peak": 0.1},
+        "output": {"every": 20, "vtk_every": 0},
+    }
+
+
+def case_nooru_mohamed(out: Path, quick: bool) -> dict:
+    side, cell = (0.05, 0.0025) if quick else (0.1, 0.0025)
+    rows, spreads = [], {}
+    for p in (0.6, 0.001):
+        r = run_scenario(nooru_mohamed(side, cell, p, 0.002), out / f"p{p}")
+        spread, slope = crack_spread(Path(r["_out"]), side)
+        spreads[p] = spread
+        rows.append(f"p = {p}: shear held at {r['shear_force_held_mean'] / 1e3:.2f} kN "
+                    f"(target {r['shear_force_target'] / 1e3:.2f} kN, {r['control_phase']}),"
+                    f" peak tension {r['peak_force'] / 1e3:.2f} kN, RMS offset of broken "
+                    f"beams from the notch line {spread:.3f} side, fitted slope {slope:.2f}"
+                    f", stop: {r['stop_reason']}")
+    checks = [("p = 0.6 crack departs more from the horizontal than p = 0.001 (Fig. 5.11)",
+               spreads[0.6] > spreads[0.001])]
+    return {"title": "Nooru-Mohamed path 4c (Sect. 5.1, Fig. 5.11)",
+            "thesis": "curved cracks with p = 0.6 and eps_min = 0.002, horizontal cracks "
+                      "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both)",
+            "rows": rows, "checks": checks}
+
+
+def case_compression(out: Path, quick: bool) -> dict:
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
+    r = run_scenario(concrete(size, cell, 0.4, 1, test="compression", max_strain=0.006),
+                     out / "compression")
+    t = run_scenario(concrete(size, cell, 0.4, 1), out / "tension")
+    ratio = abs(r["peak_stress"]) / t["peak_stress"]
+    rows = [f"compressive peak {abs(r['peak_stress']) / 1e6:.2f} MPa at strain "
+            f"{r['strain_at_peak']:.2e}; tensile peak {t['peak_stress'] / 1e6:.2f} MPa; "
+            f"ratio {ratio:.1f}"]
+    checks = [("compressive strength well above tensile (Sect. 5.6)", ratio > 3)]
+    return {"title": "Uniaxial compression, three-phase (Sect. 5.6)",
+            "thesis": "compressive strength about 10x the tensile one, inclined cracks",
+            "rows": rows, "checks": checks}
+
+
+def case_tension_3d(out: Path, quick: bool) -> dict:
+    cell = 0.005 if quick else 0.0033
+    data = concrete((0.05, 0.05, 0.05), cell, 0.45, 1, dimension=3,
+                    d_range=(0.006, 0.016) if quick else (0.004, 0.016), grading="fig5.18")
+    r = run_scenario(data, out / "cube_5cm")
+    duct = ductility(r)
+    rows = [f"5 cm cube, g = {cell * 1e3:.1f} mm: peak {r['peak_stress'] / 1e6:.2f} MPa at "
+            f"strain {r['strain_at_peak']:.2e}, ductility {duct:.2f}, "
+            f"{r['beams']} beams, {r['wall_time_s']:.0f} s"]
+    checks = [("peak strain 0.0002-0.0006 (Sect. 5.8, as in 2D)",
+               2e-4 <= r["strain_at_peak"] <= 6e-4)]
+    return {"title": "3D uniaxial extension of a 5 cm cube (Sect. 5.8)",
+            "thesis": "the smaller cube stronger and more ductile than the 10 cm one; 3D "
+                      "more ductile than 2D",
+            "rows": rows, "checks": checks}
+
+
+CASES = {"tension_density": case_tension_density, "size_effect": case_size_effect,
+         "nonlocal": case_nonlocal, "bending": case_bending,
+         "nooru_mohamed": case_nooru_mohamed, "compression": case_compression,
+         "tension_3d": case_tension_3d}
+
+
+def _plot(out: Path, name: str, result: dict) -> str | None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if "plot" in result:
+        figure, axes = plt.subplots(figsize=(6, 4), dpi=110)
+        for label, r in result["plot"]:
+            axes.plot(r["_curve"][:, 1], r["_curve"][:, 2] / 1e6, label=label)
+        axes.set_xlabel("strain [-]")
+        axes.set_ylabel("stress [MPa]")
+    elif "plot_force" in result:
+        figure, axes = plt.subplots(figsize=(6, 4), dpi=110)
+        for label, r in result["plot_force"]:
+            axes.plot(r["_curve"][:, 1] * 1e3, r["_curve"][:, 2] / 1e3, label=label)
+        axes.set_xlabel("deflection [mm]")
+        axes.set_ylabel("force [kN]")
+    else:
+        return result.get("image")
+    axes.legend()
+    axes.grid(alpha=0.3)
+    axes.set_title(result["title"], fontsize=9)
+    figure.tight_layout()
+    path = out / name / f"{name}.png"
+    figure.savefig(path)
+    plt.close(figure)
+    return f"{name}.png"
+
+
+def run(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(CASES) if not args.only else [n.strip() for n in args.only.split(",")]
+    from mesolab.errors import InputError
+
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        raise InputError(f"--only {unknown[0]!r} is not a case (expected "
+                         f"{', '.join(CASES)})")
+    lines = ["# mesolab verify: Chapter 5 of the thesis", "",
+             f"Mode: {'quick' if args.quick else 'full'}. Each run's scenario is "
+             "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
+             "mesolab's normalisation (elastic slope = E); compare trends and strains "
+             "with the thesis, not its MPa values.", ""]
+    total = time.perf_counter()
+    failures = 0
+    for name in names:
+        started = time.perf_counter()
+        case_dir = out / name
+        case_dir.mkdir(exist_ok=True)
+        print(f"mesolab verify: {name} ...", flush=True)
+        try:
+            result = CASES[name](case_dir, args.quick)
+            image = _plot(out, name, result)
+        except Exception as error:  # one case failing must not hide the others
+            result = {"title": name, "thesis": "", "rows": [f"ERROR: {error!r}"],
+                      "checks": [("case ran", False)]}
+            image = None
+        wall = time.perf_counter() - started
+        lines += [f"## {result['title']}", "", f"Thesis: {result['thesis']}.", "",
+                  "Measured:", ""] + [f"- {row}" for row in result["rows"]] + [""]
+        for label, ok in result["checks"]:
+            lines.append(f"- **{'PASS' if ok else 'FAIL'}** {label}")
+            failures += 0 if ok else 1
+        if image:
+            lines += ["", f"![{name}]({name}/{image})"]
+        lines += ["", f"Wall time: {wall:.0f} s. Reproduce: `mesolab verify "
+                  f"{'--quick ' if args.quick else ''}--only {name}`.", ""]
+        print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
+    lines.append(f"Total wall time: {time.perf_counter() - total:.0f} s; "
+                 f"{failures} check(s) failed.")
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    print(f"mesolab verify: report {out / 'report.md'} ({failures} check(s) failed)")
+    return 0
