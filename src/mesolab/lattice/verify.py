@@ -113,7 +113,7 @@ def bond_share(summary: dict) -> float:
 # -- the cases ---------------------------------------------------------------------------
 def case_tension_density(out: Path, quick: bool) -> dict:
     size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
-    fractions = (0.3, 0.45, 0.6)
+    fractions = (0.3, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
     runs = [run_scenario(concrete(size, cell, f, 1), out / f"fraction_{f}")
             for f in fractions]
     strength = [r["peak_stress"] for r in runs]
