@@ -93,7 +93,8 @@ def main() -> None:
     results["projection"] = {"minutes_10cm_3_3mm": projected / 60,
                              "gb_10cm_1mm": results["3d"]["bytes_per_beam"] * beams_1mm / 1e9,
                              "days_10cm_1mm": seconds_1mm / 86400}
-    notched = load_scenario(ROOT / "examples" / "tension_2d.toml").model_dump()
+    notched = load_scenario(ROOT / "examples" / "tension_2d.toml").model_dump(
+        by_alias=True, exclude_none=True)
     notched["specimen"]["size"] = [0.05, 0.05]
     notched["specimen"]["notches"] = [{"x": 0.0, "y": 0.025, "width": 0.002, "depth": 0.003}]
     for precision in ("float64", "float32"):

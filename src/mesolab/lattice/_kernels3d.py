@@ -35,8 +35,6 @@ import numpy as np
 from numba import prange
 
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
-from mesolab.lattice._kernels2d import LOCAL, local_strain_pass
-from mesolab.lattice._kernels_nonlocal import nonlocal_strain
 from mesolab.lattice._kernels2d import (
     ALONG_AXIS,
     EPS_MAX,
@@ -44,15 +42,25 @@ from mesolab.lattice._kernels2d import (
     FULL_VECTOR,
     K_L,
     K_T,
+    LOCAL,
     angle_from,
     bending_stiffness,
+    local_strain_pass,
     wrap_angle,
 )
+from mesolab.lattice._kernels_nonlocal import nonlocal_strain
 
 #: |n_C x n_D|^2 below which the plane normal is kept from the last step (original: 1e-4).
 PARALLEL_THRESHOLD = 1e-4
 #: A jump of the off-plane angle difference across +-pi counts one swirl (original: 3 rad).
 SWIRL_JUMP = 3.0
+#: Floating-point freedoms for the hot passes: fused multiply-add, reciprocal instead of
+#: division, no signed zeros. Results change in the last bits only, stay independent of
+#: the thread count (every element is computed by one thread in a fixed order) and
+#: match the reference to 1e-11; no approximate functions and no reassociation.
+FAST = {"contract", "arcp", "nsz"}
+#: Columns of the per-thread scratch rows of the spring pass.
+_U, _T, _INVERSE, _LIVE, _END, _BEND, _TWIST, _OMEGA, _WIDTH = 0, 3, 6, 7, 8, 9, 13, 17, 18
 
 
 @numba.njit(cache=True, inline="always")
@@ -65,7 +73,7 @@ def off_plane(ux, uy, uz, px, py, pz, tx, ty, tz):
     return px * tx + py * ty + pz * tz, ux * cx + uy * cy + uz * cz
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath=FAST)
 def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                 beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                 live_degree, bend, twist, omega):
@@ -75,21 +83,28 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
     and their rotations accumulated there, so that the pair loop touches only data in
     cache; each beam end is written once, by its node.
     """
-    for node in prange(node_indptr.shape[0] - 1):
+    n_nodes = node_indptr.shape[0] - 1
+    max_degree = 0
+    for node in range(n_nodes):
+        max_degree = max(max_degree, node_indptr[node + 1] - node_indptr[node])
+    # one scratch block per thread instead of allocations per node
+    scratch = np.empty((numba.config.NUMBA_NUM_THREADS, max_degree, _WIDTH))
+    for node in prange(n_nodes):
         start = node_indptr[node]
         degree = node_indptr[node + 1] - start
-        u = np.empty((degree, 3))
-        t = np.empty((degree, 3))
-        inverse_count = np.empty(degree)
-        live = np.empty(degree, dtype=np.bool_)
-        ends = np.empty(degree, dtype=np.int64)
-        q_bend = np.zeros((degree, 4))
-        q_twist = np.zeros((degree, 4))
-        om = np.zeros(degree)
+        work = scratch[numba.get_thread_id()]
+        u = work[:degree, _U:_U + 3]
+        t = work[:degree, _T:_T + 3]
+        inverse_count = work[:degree, _INVERSE]
+        live = work[:degree, _LIVE]
+        ends = work[:degree, _END]
+        q_bend = work[:degree, _BEND:_BEND + 4]
+        q_twist = work[:degree, _TWIST:_TWIST + 4]
+        om = work[:degree, _OMEGA]
         for k in range(degree):
             beam = node_beams[start + k]
-            ends[k] = 0 if node_a[beam] == node else 1
-            live[k] = alive[beam]
+            ends[k] = 0.0 if node_a[beam] == node else 1.0
+            live[k] = 1.0 if alive[beam] else 0.0
             count = live_degree[node_a[beam]] + live_degree[node_b[beam]] - 2
             inverse_count[k] = 1.0 / count if count > 0 else 0.0
             for j in range(3):
@@ -97,6 +112,10 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                 t[k, j] = other[beam, j]
             q_bend[k, 0] = 1.0
             q_twist[k, 0] = 1.0
+            om[k] = 0.0
+            for j in range(1, 4):
+                q_bend[k, j] = 0.0
+                q_twist[k, j] = 0.0
         s = spring_indptr[node] - 1
         for kc in range(degree):
             ucx = u[kc, 0]
@@ -104,7 +123,7 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
             ucz = u[kc, 2]
             for kd in range(kc + 1, degree):
                 s += 1
-                if not (live[kc] and live[kd]):
+                if live[kc] == 0.0 or live[kd] == 0.0:
                     continue
                 udx = u[kd, 0]
                 udy = u[kd, 1]
@@ -199,7 +218,7 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                     q_twist[kd, j] = r_d[j]
         for k in range(degree):
             beam = node_beams[start + k]
-            end = ends[k]
+            end = int(ends[k])
             for j in range(4):
                 bend[beam, end, j] = q_bend[k, j]
                 twist[beam, end, j] = q_twist[k, j]
