@@ -205,3 +205,24 @@ def test_tension_is_elastic_then_brittle():
     early = slice(len(rows[:peak]) // 3, 2 * len(rows[:peak]) // 3)
     secant = raw[early] / strain[early]
     assert np.ptp(secant) / secant.mean() < 0.05  # linear before the peak
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_float32_beams_and_springs_follow_float64(dimension):
+    curves = {}
+    for dtype in (np.float64, np.float32):
+        lattice, setup = make_lattice(dimension=dimension, increment=2e-4 / 100)
+        from mesolab.lattice.state import build_state
+
+        s = lattice.state
+        lattice.state = build_state(s.position, np.column_stack((s.node_a, s.node_b)),
+                                    dtype=dtype)
+        gauge = SpecimenGauge(lattice, setup)
+        rows = []
+        for _ in range(20):
+            lattice.advance(20)
+            rows.append(gauge.measure().raw_stress)
+        curves[dtype] = np.array(rows)
+        assert lattice.state.position.dtype == np.float64  # positions never float32
+    scale = np.abs(curves[np.float64]).max()
+    np.testing.assert_allclose(curves[np.float32], curves[np.float64], atol=2e-3 * scale)

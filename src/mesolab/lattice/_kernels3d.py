@@ -191,7 +191,12 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
                 # beta_init - beta, from the stored (cos, sin) of beta_init
                 diff_c = -angle_from(sin_c, cos_c, beta0[s, 0], beta0[s, 1])
                 diff_d = -angle_from(sin_d, cos_d, beta0[s, 2], beta0[s, 3])
-                torsion_c = wrap_angle(diff_c + f * diff_d)
+                # both differences lie in (-pi, pi]: one correction wraps their sum
+                torsion_c = diff_c + f * diff_d
+                if torsion_c > math.pi:
+                    torsion_c -= 2.0 * math.pi
+                elif torsion_c <= -math.pi:
+                    torsion_c += 2.0 * math.pi
                 torsion_d = wrap_angle(f * torsion_c)
                 if last_delta[s, 0] > SWIRL_JUMP and diff_c < -SWIRL_JUMP:
                     swirl[s, 0] += 1
@@ -225,7 +230,7 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
             omega[beam, end] = om[k]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath=FAST)
 def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, direction,
               alive, phase, table, live_degree, bend, twist, omega, align, weight,
               broken_step, omega_total, criterion):
@@ -339,7 +344,7 @@ def node_pass(node_indptr, node_beams, node_a, alive, translation, rotation, ali
             displacement[node, k] = move[k]
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, fastmath=FAST)
 def geometry_pass(node_a, node_b, position, displacement, alive, length, direction, other,
                   omega_total, translation, rotation):
     """New length, n and t (turned by omega about u = -n, Fig. 4.15); W and R."""

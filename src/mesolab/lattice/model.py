@@ -127,7 +127,7 @@ class Lattice:
         if n_steps <= 0:
             return
         s, b = self.state, self.boundary
-        float_type = s.position.dtype
+        float_type = s.length.dtype
         group = tuple(np.ascontiguousarray(getattr(b, k), dtype=float_type) for k in
                       ("vector", "axis", "centre", "angle"))
         table = self.table.astype(float_type)

@@ -124,9 +124,13 @@ def build_state(position: np.ndarray, beams: np.ndarray, phase: np.ndarray | Non
     phase : ndarray of int8, shape (B,), optional
         Material row of each beam (default: all 0).
     dtype : numpy float dtype
-        float64 (default) or float32 for large models.
+        float64 (default) or float32 for large models: beams and springs in float32,
+        node positions and displacements always float64.
     """
-    position = np.ascontiguousarray(position, dtype=dtype)
+    # Positions stay float64 whatever ``dtype``: a step moves a boundary by ~1e-9 m,
+    # below float32's resolution of a coordinate of ~0.1 m (7e-9 m), so float32
+    # positions would never move. Everything per beam and per spring follows ``dtype``.
+    position = np.ascontiguousarray(position, dtype=np.float64)
     n_nodes, dimension = position.shape
     if dimension not in (2, 3):
         raise InputError(f"positions must have 2 or 3 columns (got {dimension})")

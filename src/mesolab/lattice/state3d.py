@@ -103,7 +103,7 @@ def initial_springs(node_indptr, node_beams, direction):
 
 def initialise(state) -> None:
     """Fill the 3D parts of a freshly built :class:`LatticeState`."""
-    dtype = state.position.dtype
+    dtype = state.length.dtype
     other, indptr, angle0, last_cross, beta0 = initial_springs(
         state.node_indptr, state.node_beams, state.direction.astype(np.float64))
     n_springs = len(angle0)
