@@ -226,3 +226,32 @@ def test_float32_beams_and_springs_follow_float64(dimension):
         assert lattice.state.position.dtype == np.float64  # positions never float32
     scale = np.abs(curves[np.float64]).max()
     np.testing.assert_allclose(curves[np.float32], curves[np.float64], atol=2e-3 * scale)
+
+
+def test_rotated_3d_specimen_and_loading_give_the_same_response():
+    # specimen.rotation: the same lattice and test turned about an oblique axis
+    from mesolab.loading.setups import rotate_setup, rotation_matrix
+
+    responses = []
+    for angle in (0.0, 130.0):
+        lattice, setup = make_lattice(dimension=3, increment=1.5e-3)
+        s = lattice.state
+        if angle:
+            from mesolab.lattice.state import build_state
+
+            matrix = rotation_matrix(3, [1.0, 2.0, -0.5], angle)
+            setup = rotate_setup(setup, matrix)
+            lattice.state = build_state(s.position @ matrix.T,
+                                        np.column_stack((s.node_a, s.node_b)))
+            lattice.boundary = setup.boundary
+        gauge = SpecimenGauge(lattice, setup)
+        rows = []
+        for _ in range(6):
+            lattice.advance(5)
+            rows.append(gauge.measure())
+        responses.append(([r.raw_stress for r in rows], [r.broken_beams for r in rows],
+                          lattice.strain()))
+    (stress_a, broken_a, strain_a), (stress_b, broken_b, strain_b) = responses
+    np.testing.assert_allclose(stress_b, stress_a, rtol=1e-7, atol=1e-9 * max(stress_a))
+    assert broken_a == broken_b and broken_a[-1] > 0
+    np.testing.assert_allclose(strain_b, strain_a, atol=1e-9)
