@@ -137,5 +137,5 @@ def test_kernels_equal_their_plain_python_reference(monkeypatch, wall_model, per
 
     compiled, plain = run(False), run(True)
     assert compiled[0] == plain[0]
-    for a, b in zip(compiled[1:], plain[1:]):
+    for a, b in zip(compiled[1:], plain[1:], strict=True):
         np.testing.assert_array_equal(a, b)
