@@ -7,14 +7,13 @@ import json
 
 import numpy as np
 import pytest
+from lattice_helpers import make_lattice
 
 from mesolab.analysis.forces import GroupForce, force_area
 from mesolab.errors import InputError
 from mesolab.lattice.runner import LatticeRun, prepare_output
 from mesolab.lattice.scenario import parse_scenario
 from mesolab.lattice.setup_from_scenario import materials_and_phases
-
-from lattice_helpers import make_lattice
 
 BEAM = {
     "specimen": {"dimension": 2, "cell": 0.004, "seed": 2},

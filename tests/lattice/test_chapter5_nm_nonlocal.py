@@ -6,6 +6,7 @@ import csv
 
 import numpy as np
 import pytest
+from lattice_helpers import make_lattice
 
 from mesolab.lattice.material import Material
 from mesolab.lattice.model import Lattice
@@ -14,8 +15,6 @@ from mesolab.lattice.runner import LatticeRun, prepare_output
 from mesolab.lattice.scenario import NonlocalConfig, parse_scenario
 from mesolab.lattice.setup_from_scenario import materials_and_phases
 from mesolab.loading.control import ForceControl
-
-from lattice_helpers import make_lattice
 
 
 def test_force_control_reaches_and_holds_the_target_on_a_linear_spring():

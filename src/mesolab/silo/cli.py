@@ -13,7 +13,6 @@ from pathlib import Path
 
 from mesolab.config import read_toml
 
-
 SERIAL_NOTE = ("note: the silo kernels (void automaton and lattice gas) are serial; "
                "--threads has no effect on silo runs, and results never depend on it. "
                "No checkpoint/--resume: silo runs take seconds to minutes.")
