@@ -315,6 +315,10 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
     cell = 0.005 if quick else 0.0033
     data = concrete((0.05, 0.05, 0.05), cell, 0.45, 1, dimension=3,
                     d_range=(0.006, 0.016) if quick else (0.004, 0.016), grading="fig5.18")
+    # 45 % of 6-16 mm spheres does not fit a 5 cm cube if every sphere must keep 1.1 D/2
+    # from the faces (0.36 reached); as in a specimen sawn from a larger block, centres
+    # may lie anywhere inside and spheres are cut by the faces
+    data["aggregates"]["margin"] = 0.0
     r = run_scenario(data, out / "cube_5cm")
     duct = ductility(r)
     rows = [f"5 cm cube, g = {cell * 1e3:.1f} mm: peak {r['peak_stress'] / 1e6:.2f} MPa at "

@@ -1,10 +1,11 @@
 """Named material sets of Chapter 5 (Tables 5.3, 5.4, 5.5, 5.6) with their aggregates.
 
 Each preset gives one :class:`~mesolab.lattice.material.Material` per phase and, where
-the thesis gives them, the aggregate settings it used. Values not in a table keep the
-:class:`Material` defaults: ``k_t`` (torsion, 3D only; the tables are for 2D and the
-3D runs of Sect. 5.8 use Table 5.6 with no k_t given), ``eps_max``, ``tau_max`` and
-``chi_max`` unset (Sect. 5.1 abandons eps_max). ``p`` is k_b / k_l (Table 5.3 gives
+the thesis gives them, the aggregate settings it used. Values not in a table: ``k_t``
+(torsion, 3D only; the tables are for 2D and the 3D runs of Sect. 5.8 give no k_t) is
+0.6 k_l, the ratio of the original generator's defaults (k_l 1.0, k_t 0.6,
+``LatticeExample.cpp``): the Material default 0.6 with k_l 0.1 would make torsion six
+times the longitudinal weight. ``eps_max``, ``tau_max`` and ``chi_max`` stay unset (Sect. 5.1 abandons eps_max). ``p`` is k_b / k_l (Table 5.3 gives
 k_b = 0.06 and 0.02 for k_l = 0.1, i.e. p = 0.6 in tension and 0.2 in compression).
 
 =================  =========  ==========================================================
@@ -65,14 +66,14 @@ class Preset:
 def _calibrated_one_phase() -> Preset:
     # Table 5.3 (Sect. 5.1): k_l 0.1, k_b 0.06 tension / 0.02 compression,
     # eps_min 0.002, E 20 GPa (mesh: g 1 mm, r_max 1.9g, alpha 20 deg, s 0.6g).
-    matrix = Material(k_l=0.1, p=0.6, p_compression=0.2, eps_min=0.002, young=20e9)
+    matrix = Material(k_l=0.1, k_t=0.06, p=0.6, p_compression=0.2, eps_min=0.002, young=20e9)
     return Preset("one-phase", {"matrix": matrix}, None,
                   "Table 5.3 (Sect. 5.1): k_l 0.1, k_b 0.06 / 0.02, eps_min 0.002, E 20 GPa")
 
 
 def _local_one_phase() -> Preset:
     # Table 5.2, first row: the parameters before the 10x rescaling of Sect. 5.1.
-    matrix = Material(k_l=1.0, p=0.6, eps_min=0.0002, young=20e9)
+    matrix = Material(k_l=1.0, k_t=0.6, p=0.6, eps_min=0.0002, young=20e9)
     return Preset("one-phase-local", {"matrix": matrix}, None,
                   "Table 5.2 row 1 (Sect. 5.1): k_l 1, k_b 0.6, eps_min 0.0002, E 20 GPa")
 
@@ -80,8 +81,8 @@ def _local_one_phase() -> Preset:
 def _two_phase() -> Preset:
     # Table 5.4 (Sect. 5.2): ratios of E and strength from van Mier's Table 2.1.
     phases = {
-        "matrix": Material(k_l=0.1, p=0.6, eps_min=0.002, young=20e9),
-        "aggregate": Material(k_l=0.3, p=0.6, eps_min=0.00133, young=60e9),
+        "matrix": Material(k_l=0.1, k_t=0.06, p=0.6, eps_min=0.002, young=20e9),
+        "aggregate": Material(k_l=0.3, k_t=0.18, p=0.6, eps_min=0.00133, young=60e9),
     }
     # Sect. 5.2: aggregate density 50 %, d50 = 3.5 mm (grading of Fig. 5.16, 2-8 mm).
     aggregates = AggregatesConfig(grading="fig5.17", fraction=0.5, d_min=0.002, d_max=0.008)
@@ -92,9 +93,9 @@ def _two_phase() -> Preset:
 def _three_phase_5_5() -> Preset:
     # Table 5.5 (Sect. 5.3): the interface bond is the weakest phase.
     phases = {
-        "matrix": Material(k_l=0.1, p=0.6, eps_min=0.002, young=20e9),
-        "aggregate": Material(k_l=0.3, p=0.6, eps_min=0.00133, young=60e9),
-        "bond": Material(k_l=0.07, p=0.6, eps_min=0.0005, young=14e9),
+        "matrix": Material(k_l=0.1, k_t=0.06, p=0.6, eps_min=0.002, young=20e9),
+        "aggregate": Material(k_l=0.3, k_t=0.18, p=0.6, eps_min=0.00133, young=60e9),
+        "bond": Material(k_l=0.07, k_t=0.042, p=0.6, eps_min=0.0005, young=14e9),
     }
     # Sect. 5.3 ran 25 % and 50 % with 2-8 mm (d50 3.5) and 2-16 mm (d50 12);
     # Figs. 5.17 and 5.21 (size effect) use 50 %, d50 = 3.5 mm.
@@ -106,10 +107,10 @@ def _three_phase_5_5() -> Preset:
 def _three_phase() -> Preset:
     # Table 5.6 (Sect. 5.6): Table 5.5 with p 0.6 in tension, 0.2 in compression.
     phases = {
-        "matrix": Material(k_l=0.1, p=0.6, p_compression=0.2, eps_min=0.002, young=20e9),
-        "aggregate": Material(k_l=0.3, p=0.6, p_compression=0.2, eps_min=0.00133,
+        "matrix": Material(k_l=0.1, k_t=0.06, p=0.6, p_compression=0.2, eps_min=0.002, young=20e9),
+        "aggregate": Material(k_l=0.3, k_t=0.18, p=0.6, p_compression=0.2, eps_min=0.00133,
                               young=60e9),
-        "bond": Material(k_l=0.07, p=0.6, p_compression=0.2, eps_min=0.0005, young=14e9),
+        "bond": Material(k_l=0.07, k_t=0.042, p=0.6, p_compression=0.2, eps_min=0.0005, young=14e9),
     }
     # Sect. 5.7 uses Table 5.6 with the grading of Figs. 5.17 and 3.14 (gravel); the
     # 2D default here is Fig. 5.17 at 50 % (Sect. 5.3). The 3D runs of Sect. 5.8 use
