@@ -318,6 +318,7 @@ class LatticeRun:
             signal.signal(signal.SIGTERM, on_term)
         reason = self._should_stop() if len(self.rows) > 1 else None
         last_checkpoint = time.perf_counter()
+        save_seconds = 0.0
         started = time.perf_counter()
         wall_before = self.wall_time
         try:
@@ -337,10 +338,14 @@ class LatticeRun:
                 if vtk_every and self.state.step % vtk_every == 0:
                     self.write_vtk()
                 self.wall_time = wall_before + time.perf_counter() - started
-                if time.perf_counter() - last_checkpoint > self.scenario.output.checkpoint_seconds:
+                # a large 3D state takes seconds to save: keep saving under 5 % of the run
+                interval = max(self.scenario.output.checkpoint_seconds, 20.0 * save_seconds)
+                if time.perf_counter() - last_checkpoint > interval:
+                    saving = time.perf_counter()
                     self.write_tables()
                     self.save_checkpoint()
                     last_checkpoint = time.perf_counter()
+                    save_seconds = last_checkpoint - saving
                 reason = self._should_stop()
         except KeyboardInterrupt:
             self.wall_time = wall_before + time.perf_counter() - started

@@ -49,7 +49,8 @@ def plot_cracks(path: Path, position: np.ndarray, node_a, node_b, phase, alive,
         axes.set_ylabel("y [m]")
         axes.set_title(f"{title}\n{int(broken.sum())} removed beams (red)")
     else:
-        figure, all_axes = plt.subplots(1, 3, figsize=(13, 4.6), dpi=120)
+        figure, all_axes = plt.subplots(1, 3, figsize=(14, 4.8), dpi=120,
+                                        layout="constrained")
         centre = 0.5 * (position[node_a] + position[node_b])
         lower, upper = position.min(axis=0), position.max(axis=0)
         for axes, (i, j) in zip(all_axes, ((0, 1), (0, 2), (1, 2)), strict=True):
