@@ -24,7 +24,7 @@ mesolab: meso-scale discrete models of brittle and granular materials
 (Kozicki 2007: Lattice Geometrical Model, digital image correlation, silo automata).
 
 Start with `mesolab demo`: it builds a 2D concrete specimen, pulls it apart until it
-breaks (about two minutes) and tells you where the pictures are. Then copy a scenario
+breaks (about a minute) and tells you where the pictures are. Then copy a scenario
 from examples/ and run it with `mesolab run SCENARIO.toml`.
 """
 
