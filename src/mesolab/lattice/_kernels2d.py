@@ -77,6 +77,18 @@ def cos_sin(angle):
 
 
 @numba.njit(cache=True, inline="always")
+def removal_strain(criterion, i, strain):
+    """Strain that decides removal: the non-local one when given (Sect. 4.6)."""
+    return criterion[i] if criterion.shape[0] > 0 else strain
+
+
+@numba.njit(cache=True, inline="always")
+def exceeds_limits(table, phase, strain):
+    """Eq. 4.12 and Table 4.6: above eps_min in tension or below -eps_max."""
+    return strain > table[phase, EPS_MIN] or strain < -table[phase, EPS_MAX]
+
+
+@numba.njit(cache=True, inline="always")
 def bending_stiffness(table, phase, strain):
     """k_b depending on beam strain (Fig. 5.13): compression value below -eps_min/3,
     tension value above +eps_min/3, linear in between."""
@@ -137,8 +149,7 @@ def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction,
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        check = criterion[i] if criterion.shape[0] > 0 else strain
-        if fracture and (check > table[m, EPS_MIN] or check < -table[m, EPS_MAX]):
+        if fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain)):
             alive[i] = False
             broken_step[i] = step
             continue

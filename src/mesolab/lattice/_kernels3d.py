@@ -37,15 +37,15 @@ from numba import prange
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
 from mesolab.lattice._kernels2d import (
     ALONG_AXIS,
-    EPS_MAX,
-    EPS_MIN,
     FULL_VECTOR,
     K_L,
     K_T,
     LOCAL,
     angle_from,
     bending_stiffness,
+    exceeds_limits,
     local_strain_pass,
+    removal_strain,
     wrap_angle,
 )
 from mesolab.lattice._kernels_nonlocal import nonlocal_strain
@@ -230,6 +230,14 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
             omega[beam, end] = om[k]
 
 
+@numba.njit(cache=True, inline="always")
+def _end_rotation(per_end, i, vx, vy, vz):
+    """The beam vector turned by the product of its two ends' rotations (end A first)."""
+    q = multiply((per_end[i, 0, 0], per_end[i, 0, 1], per_end[i, 0, 2], per_end[i, 0, 3]),
+                 (per_end[i, 1, 0], per_end[i, 1, 1], per_end[i, 1, 2], per_end[i, 1, 3]))
+    return rotate(normalise(q), vx, vy, vz)
+
+
 @numba.njit(cache=True, parallel=True, fastmath=FAST)
 def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, direction,
               alive, phase, table, live_degree, bend, twist, omega, align, weight,
@@ -246,8 +254,7 @@ def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, d
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        check = criterion[i] if criterion.shape[0] > 0 else strain
-        if fracture and (check > table[m, EPS_MIN] or check < -table[m, EPS_MAX]):
+        if fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain)):
             alive[i] = False
             broken_step[i] = step
             omega_total[i] = 0.0
@@ -267,20 +274,14 @@ def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, d
             vy = d * ny
             vz = d * nz
             k_b = bending_stiffness(table, m, strain)
-            q = multiply((bend[i, 0, 0], bend[i, 0, 1], bend[i, 0, 2], bend[i, 0, 3]),
-                         (bend[i, 1, 0], bend[i, 1, 1], bend[i, 1, 2], bend[i, 1, 3]))
-            q = normalise(q)
-            rx, ry, rz = rotate(q, vx, vy, vz)
+            rx, ry, rz = _end_rotation(bend, i, vx, vy, vz)
             ax += (rx - vx) * k_b
             ay += (ry - vy) * k_b
             az += (rz - vz) * k_b
             total += k_b
             if torsion:
                 k_t = table[m, K_T]
-                q = multiply((twist[i, 0, 0], twist[i, 0, 1], twist[i, 0, 2], twist[i, 0, 3]),
-                             (twist[i, 1, 0], twist[i, 1, 1], twist[i, 1, 2], twist[i, 1, 3]))
-                q = normalise(q)
-                rx, ry, rz = rotate(q, vx, vy, vz)
+                rx, ry, rz = _end_rotation(twist, i, vx, vy, vz)
                 ax += (rx - vx) * k_t
                 ay += (ry - vy) * k_t
                 az += (rz - vz) * k_t
