@@ -1,4 +1,5 @@
-"""``mesolab silo SCENARIO.toml [--out DIR]``: run a silo cellular-automaton scenario.
+"""``mesolab silo SCENARIO.toml [--out DIR] [--resume | --overwrite]``: run a silo
+cellular-automaton scenario.
 
 The top-level CLI adds ``--quiet`` and ``--threads``. The scenario is validated and the
 geometry built before anything is written, so bad input (exit status 2) never touches
@@ -15,7 +16,8 @@ from mesolab.config import read_toml
 
 SERIAL_NOTE = ("note: the silo kernels (void automaton and lattice gas) are serial; "
                "--threads has no effect on silo runs, and results never depend on it. "
-               "No checkpoint/--resume: silo runs take seconds to minutes.")
+               "A checkpoint is written every [run] checkpoint_seconds (default 60 s) and on "
+               "Ctrl-C/SIGTERM; --resume continues it to the same results.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,6 +27,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="silo scenario: [silo], [automaton], [run] tables (SI units)")
     parser.add_argument("--out", metavar="DIR", default=None,
                         help="result folder (default: silo-<scenario name>)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the interrupted run in --out from its checkpoint.npz")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace results already in --out")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     scenario = load(read_toml(args.scenario))
     out = Path(args.out) if args.out else Path(f"silo-{Path(args.scenario).stem}")
     quiet = bool(getattr(args, "quiet", False))
-    summary = run_scenario(scenario, out, progress=not quiet and sys.stderr.isatty())
+    summary = run_scenario(scenario, out, progress=not quiet and sys.stderr.isatty(),
+                           resume=bool(args.resume), overwrite=bool(args.overwrite))
     if not quiet:
         print(f"mesolab silo: {summary['model']} run of {summary['steps']} steps, "
               f"{summary['discharged']} particles discharged; results in {out}/")

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mesolab.silo import analysis, render
+from mesolab.errors import InputError
+from mesolab.silo import analysis, checkpoint, render
 from mesolab.silo.geometry import PAD, SiloGrid, build_silo
 from mesolab.silo.lattice_gas import LatticeGas
 
@@ -75,58 +76,113 @@ def _density_frame(gas: LatticeGas) -> np.ndarray:
     return render.map_rgb(gas.particles(), gas.kind == 1, logarithmic=False, top=DENSITY_BLACK)
 
 
-def run_gas(setup: GasSetup, scenario, out: Path, progress: bool) -> dict:
-    """Run the set-up phases and the recorded run; write the outputs into ``out``."""
+def run_gas(setup: GasSetup, scenario, out: Path, progress: bool, resume: bool = False) -> dict:
+    """Run the set-up phases and the recorded run; write the outputs into ``out``.
+
+    With ``resume`` the run continues from ``out/checkpoint.npz`` (settling or recording)
+    to the same results as an uninterrupted run (:mod:`mesolab.silo.checkpoint`).
+    """
     gas, silo, run = setup.gas, setup.silo, scenario.run
-    started = time.perf_counter()
-    if setup.settle_steps:
-        gas.open_outlet(False)
-        gas.advance(setup.settle_steps)
-    initial = gas.total
-    gas.open_outlet(setup.setup == "silo")
     total = run.steps if run.steps is not None else run.max_steps
     record = run.record_every or max(1, min(20, total // 400))
-    rows = [(gas.step, 0, initial)]
+    loop = {"settled": 0, "initial": None, "done": 0, "discharged": 0, "written": [],
+            "wall": 0.0}
+    rows = []
     density_sum = np.zeros(gas.kind.shape)
     profiles = []
     frames = []
     frame_every = max(record, (run.steps or 20000) // max(run.frames, 1))
     snapshots = sorted(set(run.snapshots))
-    written = []
 
     def snapshot(done):
         path = out / f"pattern_{done:08d}.png"
         render.save_map(path, gas.particles(), gas.kind == 1, hexagonal=True, logarithmic=False,
                         top=DENSITY_BLACK)
-        written.append(path.name)
+        loop["written"].append(path.name)
 
-    snapshot(0)
-    bar = tqdm(total=total, disable=not progress, unit="step", file=sys.stderr)
-    done = 0
-    discharged = 0
-    while done < total:
-        chunk = min(record, total - done)
-        upcoming = [s for s in snapshots if s > done]
-        if upcoming:
-            chunk = min(chunk, upcoming[0] - done)
-        discharged += gas.advance(chunk, setup.feed, setup.feed_rate)
-        done += chunk
-        bar.update(chunk)
-        occupancy = gas.particles()
-        density_sum += occupancy
-        inside = int(occupancy.sum())
-        rows.append((gas.step, discharged, inside))
-        if setup.setup == "channel":
-            fluid = gas.kind == 0
-            profiles.append(occupancy.sum(axis=1) / np.maximum(fluid.sum(axis=1), 1))
-        if run.frames and done % frame_every < chunk:
-            frames.append(_density_frame(gas))
-        if done in snapshots:
-            snapshot(done)
-        if run.until_empty and inside == 0:
-            break
-    bar.close()
-    wall = time.perf_counter() - started
+    def save():
+        arrays = {"moving": gas.moving, "rest": gas.rest, "flow": gas.flow,
+                  "rows": np.array(rows, np.int64).reshape(-1, 3), "density_sum": density_sum,
+                  "profiles": np.array(profiles, np.float64).reshape(-1, gas.kind.shape[0]),
+                  "frames": (np.stack(frames) if frames else np.zeros((0, 1, 1, 3), np.uint8))}
+        meta = {"scenario": checkpoint.scenario_echo(scenario), "model": "lattice_gas",
+                "gas": {"step": gas.step, "discharged": gas.discharged,
+                        "outlet_open": gas.outlet_open}, "loop": loop}
+        checkpoint.save(out, arrays, meta)
+
+    if resume:
+        arrays, meta = checkpoint.load(out, scenario)
+        if meta.get("model") != "lattice_gas" or arrays["moving"].shape != gas.moving.shape:
+            raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not a checkpoint of "
+                             "this lattice-gas set-up")
+        gas.moving[...] = arrays["moving"]
+        gas.rest[...] = arrays["rest"]
+        gas.flow[...] = arrays["flow"]
+        gas.step, gas.discharged = int(meta["gas"]["step"]), int(meta["gas"]["discharged"])
+        gas.open_outlet(bool(meta["gas"]["outlet_open"]))
+        rows = [tuple(int(v) for v in row) for row in arrays["rows"]]
+        density_sum[...] = arrays["density_sum"]
+        profiles = list(arrays["profiles"])
+        frames = list(arrays["frames"])
+        loop.update(meta["loop"])
+    started = time.perf_counter()
+
+    def checkpoint_if_due(guard):
+        nonlocal started
+        if guard.requested is not None or guard.due():
+            saving = time.perf_counter()
+            loop["wall"] += saving - started
+            started = saving
+            save()
+            guard.saved(saving)
+            if guard.requested is not None:
+                raise checkpoint.Interrupted()
+
+    bar = tqdm(total=total, initial=loop["done"], disable=not progress, unit="step",
+               file=sys.stderr)
+    with checkpoint.Guard(run.checkpoint_seconds) as guard:
+        try:
+            # filling: the fill settles with the outlet closed
+            while loop["settled"] < setup.settle_steps:
+                gas.open_outlet(False)
+                chunk = min(50, setup.settle_steps - loop["settled"])
+                gas.advance(chunk)
+                loop["settled"] += chunk
+                checkpoint_if_due(guard)
+            if loop["initial"] is None:
+                loop["initial"] = gas.total
+                gas.open_outlet(setup.setup == "silo")
+                rows = [(gas.step, 0, loop["initial"])]
+                snapshot(0)
+            while loop["done"] < total:
+                done = loop["done"]
+                chunk = min(record, total - done)
+                upcoming = [s for s in snapshots if s > done]
+                if upcoming:
+                    chunk = min(chunk, upcoming[0] - done)
+                loop["discharged"] += gas.advance(chunk, setup.feed, setup.feed_rate)
+                done += chunk
+                loop["done"] = done
+                bar.update(chunk)
+                occupancy = gas.particles()
+                density_sum += occupancy
+                inside = int(occupancy.sum())
+                rows.append((gas.step, loop["discharged"], inside))
+                if setup.setup == "channel":
+                    fluid = gas.kind == 0
+                    profiles.append(occupancy.sum(axis=1) / np.maximum(fluid.sum(axis=1), 1))
+                if run.frames and done % frame_every < chunk:
+                    frames.append(_density_frame(gas))
+                if done in snapshots:
+                    snapshot(done)
+                if run.until_empty and inside == 0:
+                    break
+                checkpoint_if_due(guard)
+        finally:
+            bar.close()
+    wall = loop["wall"] + time.perf_counter() - started
+    done, discharged, initial = loop["done"], loop["discharged"], loop["initial"]
+    written = loop["written"]
     snapshot(done)
     table = np.array(rows, dtype=np.int64)
     np.savetxt(out / "discharge.csv", table, fmt="%d", delimiter=",",
@@ -153,9 +209,7 @@ def run_gas(setup: GasSetup, scenario, out: Path, progress: bool) -> dict:
         "cells": sites, "grid_shape": list(gas.kind.shape),
         "initial": initial, "discharged": int(discharged), "in_silo": gas.total,
         "mass_balance_ok": gas.total + int(discharged) == initial + _fed(setup, done),
-        "steps": done, "settle_steps": setup.settle_steps, "wall_time_s": wall,
-        "cell_updates_per_s": sites * (done + setup.settle_steps) / wall if wall > 0 else None,
-        "patterns": written,
+        "steps": done, "settle_steps": setup.settle_steps, "patterns": written,
     }
     if setup.setup == "silo":
         rate = analysis.discharge_rate(table[:, 0] - table[0, 0], table[:, 1], max(initial, 1))
@@ -178,7 +232,9 @@ def run_gas(setup: GasSetup, scenario, out: Path, progress: bool) -> dict:
                    delimiter=",", header="wavenumber_per_m,power", comments="")
         picture = render.map_rgb(profiles.T, np.zeros(profiles.T.shape, bool), False)
         render._to_image(picture, False).save(out / "density_waves.png")
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    from mesolab.silo.runner import finish
+
+    finish(out, summary, sites * (done + setup.settle_steps), wall)
     return summary
 
 

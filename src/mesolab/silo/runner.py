@@ -11,7 +11,9 @@ Outputs in the result folder:
 ``flow_counts.npy``       particle arrivals per cell (padded grid, axis 0 up)
 ``grid.json``             shape, cell size, origin, up axis of the arrays
 ``discharge.gif``         animation of the discharge
-``summary.json``          scenario echo and the measured numbers
+``summary.json``          scenario echo and the measured numbers (deterministic)
+``timing.json``           wall time and cell updates per second of this run
+``checkpoint.npz``        while the run is unfinished: the state ``--resume`` continues
 ================  ==========================================================
 """
 
@@ -25,7 +27,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mesolab.silo import analysis, render
+from mesolab.errors import InputError
+from mesolab.record.files import atomic_write_text, write_json
+from mesolab.silo import analysis, checkpoint, render
 from mesolab.silo._kernels import occupancy_add
 from mesolab.silo.geometry import PAD, build_silo
 from mesolab.silo.scenario import Scenario
@@ -60,6 +64,18 @@ class _Frames:
     def __init__(self, wanted: int):
         self.wanted, self.every, self.frames = wanted, 1, []
 
+    def arrays(self) -> dict:
+        """The kept frames for a checkpoint."""
+        if not self.frames:
+            return {"frame_index": np.zeros(0, np.int64)}
+        return {"frame_index": np.array([i for i, _ in self.frames], np.int64),
+                "frame_rgb": np.stack([f for _, f in self.frames])}
+
+    def restore(self, arrays: dict, every: int) -> None:
+        self.every = int(every)
+        self.frames = [(int(i), arrays["frame_rgb"][k])
+                       for k, i in enumerate(arrays["frame_index"])]
+
     def offer(self, index: int, make) -> None:
         if self.wanted == 0 or index % self.every:
             return
@@ -69,58 +85,97 @@ class _Frames:
             self.frames = [f for f in self.frames if f[0] % self.every == 0]
 
 
-def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress: bool) -> dict:
-    """Discharge the silo with the void automaton and write all outputs to ``out``."""
+def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress: bool,
+              resume: bool = False) -> dict:
+    """Discharge the silo with the void automaton and write all outputs to ``out``.
+
+    With ``resume`` the run continues from ``out/checkpoint.npz``
+    (:mod:`mesolab.silo.checkpoint`) to the same results as an uninterrupted run.
+    """
     run = scenario.run
     silo = automaton.silo
     total = run.steps if run.steps is not None else run.max_steps
     record = run.record_every or max(1, min(50, (run.steps or 20000) // 500))
     snapshots = sorted(set(run.snapshots))
-    fractions = [0.25, 0.5, 0.75] if not snapshots else []
     hexagonal = silo.grid == "hexagonal"
+    loop = {"fractions": [0.25, 0.5, 0.75] if not snapshots else [], "samples": 0,
+            "index": 0, "written": [], "measured": None, "wall": 0.0}
     occupancy = np.zeros(automaton.state.shape)
-    samples = 0
     rows = [(0, 0, automaton.in_silo)]
     frames = _Frames(run.frames)
-    frames.offer(0, lambda: render.pattern_rgb(render.section(automaton.state)))
-    written = []
 
     def snapshot():
         path = out / f"pattern_{automaton.step:08d}.png"
         render.save_pattern(path, automaton.state, hexagonal)
-        written.append(path.name)
+        loop["written"].append(path.name)
 
-    snapshot()
-    measured = None
+    def save():
+        arrays = {**automaton.checkpoint_arrays(), "occupancy": occupancy,
+                  "rows": np.array(rows, np.int64).reshape(-1, 3), **frames.arrays()}
+        meta = {"scenario": checkpoint.scenario_echo(scenario), "model": "voids",
+                "automaton": automaton.checkpoint_meta(), "loop": loop,
+                "frames_every": frames.every}
+        checkpoint.save(out, arrays, meta)
+
+    if resume:
+        arrays, meta = checkpoint.load(out, scenario)
+        if meta.get("model") != "voids":
+            raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not a void-automaton "
+                             "checkpoint")
+        automaton.restore(arrays, meta["automaton"])
+        occupancy[...] = arrays["occupancy"]
+        rows = [tuple(int(v) for v in row) for row in arrays["rows"]]
+        frames.restore(arrays, meta["frames_every"])
+        loop.update(meta["loop"])
+    else:
+        frames.offer(0, lambda: render.pattern_rgb(render.section(automaton.state)))
+        snapshot()
+    fractions = loop["fractions"]
     started = time.perf_counter()
-    bar = tqdm(total=total if run.steps else automaton.initial, disable=not progress,
-               unit="step" if run.steps else "particle", file=sys.stderr)
-    index = 0
-    while automaton.step < total:
-        chunk = min(record, total - automaton.step)
-        upcoming = [s for s in snapshots if s > automaton.step]
-        if upcoming:
-            chunk = min(chunk, upcoming[0] - automaton.step)
-        discharged = automaton.advance(chunk)
-        rows.append((automaton.step, automaton.discharged, automaton.in_silo))
-        occupancy_add(automaton.state.reshape(-1), occupancy.reshape(-1))
-        samples += 1
-        index += 1
-        frames.offer(index, lambda: render.pattern_rgb(render.section(automaton.state)))
-        bar.update(chunk if run.steps else int(discharged.sum()))
-        if automaton.step in snapshots:
-            snapshot()
-        while fractions and automaton.discharged >= fractions[0] * automaton.initial:
-            fractions.pop(0)
-            snapshot()
-        if measured is None and automaton.discharged >= run.measure_at * automaton.initial:
-            measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
-            measured["discharged_fraction"] = automaton.discharged / automaton.initial
-        if run.until_empty and (automaton.in_silo == 0 or (discharged.sum() == 0
-                                                            and automaton._count == 0)):
-            break
-    bar.close()
-    wall = time.perf_counter() - started
+    done = automaton.step if run.steps else automaton.discharged
+    bar = tqdm(total=total if run.steps else automaton.initial, initial=done,
+               disable=not progress, unit="step" if run.steps else "particle",
+               file=sys.stderr)
+    with checkpoint.Guard(run.checkpoint_seconds) as guard:
+        try:
+            while automaton.step < total:
+                chunk = min(record, total - automaton.step)
+                upcoming = [s for s in snapshots if s > automaton.step]
+                if upcoming:
+                    chunk = min(chunk, upcoming[0] - automaton.step)
+                discharged = automaton.advance(chunk)
+                rows.append((automaton.step, automaton.discharged, automaton.in_silo))
+                occupancy_add(automaton.state.reshape(-1), occupancy.reshape(-1))
+                loop["samples"] += 1
+                loop["index"] += 1
+                frames.offer(loop["index"],
+                             lambda: render.pattern_rgb(render.section(automaton.state)))
+                bar.update(chunk if run.steps else int(discharged.sum()))
+                if automaton.step in snapshots:
+                    snapshot()
+                while fractions and automaton.discharged >= fractions[0] * automaton.initial:
+                    fractions.pop(0)
+                    snapshot()
+                if (loop["measured"] is None
+                        and automaton.discharged >= run.measure_at * automaton.initial):
+                    measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
+                    measured["discharged_fraction"] = automaton.discharged / automaton.initial
+                    loop["measured"] = measured
+                if run.until_empty and (automaton.in_silo == 0 or (discharged.sum() == 0
+                                                                    and automaton._count == 0)):
+                    break
+                if guard.requested is not None or guard.due():
+                    saving = time.perf_counter()
+                    loop["wall"] += saving - started
+                    started = saving
+                    save()
+                    guard.saved(saving)
+                    if guard.requested is not None:
+                        raise checkpoint.Interrupted()
+        finally:
+            bar.close()
+    wall = loop["wall"] + time.perf_counter() - started
+    written = loop["written"]
     if automaton.step not in snapshots or not written[-1].endswith(f"{automaton.step:08d}.png"):
         snapshot()
     table = np.array(rows, dtype=np.int64)
@@ -130,7 +185,7 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
                                title=f"rule {automaton.rule.name}")
     solid = ~silo.interior
     render.save_map(out / "flow_rate.png", automaton.flow, solid, hexagonal)
-    render.save_map(out / "density.png", occupancy / max(samples, 1), solid, hexagonal,
+    render.save_map(out / "density.png", occupancy / max(loop["samples"], 1), solid, hexagonal,
                     logarithmic=False)
     if silo.dimension == 3:
         middle = PAD + int(0.5 * silo.height / silo.cell)
@@ -143,6 +198,7 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
     (out / "grid.json").write_text(json.dumps(grid_description(silo), indent=2))
     if run.frames:
         render.save_gif(out / "discharge.gif", [f for _, f in frames.frames], hexagonal)
+    measured = loop["measured"]
     if measured is None:
         measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
         measured["discharged_fraction"] = automaton.discharged / max(automaton.initial, 1)
@@ -162,8 +218,6 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
         "mass_balance_ok": automaton.in_silo + automaton.discharged
         == automaton.initial + automaton.created,
         "steps": automaton.step,
-        "wall_time_s": wall,
-        "cell_updates_per_s": cells * automaton.step / wall if wall > 0 else None,
         "discharge_rate_per_step": rate["rate"],
         "discharge_rate_relative_spread": rate["relative_spread"],
         "discharge_linearity_r2": rate["linearity_r2"],
@@ -174,8 +228,18 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
         "diffusion_length_cells": automaton.rule.diffusion_length() / silo.cell,
         "patterns": written,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_jsonable))
+    finish(out, summary, cells * automaton.step, wall)
     return summary
+
+
+def finish(out: Path, summary: dict, updates: int, wall: float) -> None:
+    """Write ``summary.json`` (deterministic: the same for a resumed run) and
+    ``timing.json`` (wall time and cell updates per second), then drop the checkpoint."""
+    write_json(out / "timing.json", {"wall_time_s": wall,
+                                     "cell_updates_per_s": updates / wall if wall > 0 else None,
+                                     "cell_updates": updates})
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, default=_jsonable))
+    checkpoint.remove(out)
 
 
 def _jsonable(value):
@@ -188,12 +252,14 @@ def _jsonable(value):
     return str(value)
 
 
-def run_scenario(scenario: Scenario, out: Path, progress: bool = False) -> dict:
-    """Prepare (validating everything), then run and write results into ``out``."""
+def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,
+                 overwrite: bool = False) -> dict:
+    """Prepare (validating everything), check ``out`` (:func:`checkpoint.prepare_output`),
+    then run, or with ``resume`` continue from the checkpoint, and write results."""
     prepared = prepare(scenario)
-    out.mkdir(parents=True, exist_ok=True)
+    checkpoint.prepare_output(out, resume, overwrite)
     if scenario.automaton.model == "lattice_gas":
         from mesolab.silo.gas_runner import run_gas
 
-        return run_gas(prepared, scenario, out, progress)
-    return run_voids(prepared, scenario, out, progress)
+        return run_gas(prepared, scenario, out, progress, resume)
+    return run_voids(prepared, scenario, out, progress, resume)

@@ -137,6 +137,8 @@ class RunTable(Strict):
     frames: int = Field(default=40, ge=0, le=1000)
     record_every: int | None = Field(default=None, ge=1)
     measure_at: float = Field(default=1.0 / 3.0, gt=0, lt=1)
+    #: wall seconds between checkpoints (``--resume``); Ctrl-C/SIGTERM always writes one
+    checkpoint_seconds: float = Field(default=60.0, gt=0)
 
     @model_validator(mode="after")
     def _length(self):

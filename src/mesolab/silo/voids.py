@@ -237,6 +237,34 @@ class VoidAutomaton:
         self.discharged = 0
         self.created = 0
 
+    def checkpoint_arrays(self) -> dict:
+        """Arrays that, with :meth:`checkpoint_meta`, restore this automaton exactly.
+
+        The claim and choice arrays are scratch: they are rewritten for every void in
+        each step before they are read (claims carry the step they were made in).
+        """
+        return {"state": self.state, "travel": self.travel, "flow": self.flow,
+                "voids": self._voids[:self._count], "listed": self._listed}
+
+    def checkpoint_meta(self) -> dict:
+        """Counters of the run: the step is the whole random state (counter-based draws)."""
+        return {"step": self.step, "initial": self.initial, "discharged": self.discharged,
+                "created": self.created, "count": self._count}
+
+    def restore(self, arrays: dict, meta: dict) -> None:
+        """Continue from :meth:`checkpoint_arrays` / :meth:`checkpoint_meta` (same silo)."""
+        if arrays["state"].shape != self.state.shape:
+            raise InputError(f"checkpoint grid shape {arrays['state'].shape} does not match "
+                             f"the scenario's {self.state.shape}")
+        self.state[...] = arrays["state"]
+        self.travel[...] = arrays["travel"]
+        self.flow[...] = arrays["flow"]
+        self._listed[...] = arrays["listed"]
+        self._count = int(meta["count"])
+        self._voids[:self._count] = arrays["voids"]
+        self.step, self.initial = int(meta["step"]), int(meta["initial"])
+        self.discharged, self.created = int(meta["discharged"]), int(meta["created"])
+
     @property
     def in_silo(self) -> int:
         """Particles now in the silo."""

@@ -1,0 +1,139 @@
+"""Checkpoints of silo runs: periodic atomic saves, ``--resume``, Ctrl-C / SIGTERM.
+
+A silo run is deterministic given its scenario: every random draw of both automata is a
+hash of (seed, step, cell, stream) (:func:`mesolab.silo._kernels.cell_hash`), so the
+"random number generator state" is the step counter, and a checkpoint that holds the
+automaton arrays, the step and the run loop's records continues to the same
+``discharge.csv``, ``flow_counts.npy`` and ``summary.json`` as an uninterrupted run.
+(The set-up draws of :meth:`LatticeGas.fill` use a seeded NumPy generator once, before
+the first step; they are part of the saved state, not redrawn.)
+
+Signals are deferred: SIGINT and SIGTERM set a flag that the run loop checks between
+chunks, where the state is consistent, so the checkpoint written on an interruption
+never holds a half-finished step. A second signal stops at once (the last periodic
+checkpoint stays valid; checkpoints are written to a temporary name and renamed).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mesolab.errors import InputError
+from mesolab.record.files import save_npz
+
+CHECKPOINT = "checkpoint.npz"
+#: files whose presence means the folder holds (possibly partial) silo results
+RESULT_FILES = ("summary.json", "discharge.csv", "flow_counts.npy", CHECKPOINT)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised at a consistent point after SIGINT/SIGTERM, once the checkpoint is saved."""
+
+
+def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
+    """Check the result folder before anything is written to it (lattice-runner rules).
+
+    Without ``resume`` or ``overwrite`` a folder that already holds results is refused;
+    ``resume`` needs the checkpoint of an unfinished run; ``overwrite`` removes a stale
+    checkpoint so that a later ``--resume`` cannot mix two runs.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r} exists and is not a folder")
+    existing = [name for name in RESULT_FILES if (out / name).exists()]
+    if resume and overwrite:
+        raise InputError("--resume and --overwrite exclude each other (got both)")
+    if resume:
+        if not (out / CHECKPOINT).exists():
+            if (out / "summary.json").exists():
+                raise InputError(f"--resume: the run in {str(out)!r} is complete (summary.json "
+                                 "exists, no checkpoint.npz); nothing to resume")
+            raise InputError(f"--resume needs {str(out / CHECKPOINT)!r}, which does not exist "
+                             "(run without --resume first)")
+    elif existing and not overwrite:
+        raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
+                         "--resume to continue that run, --overwrite, or another folder")
+    out.mkdir(parents=True, exist_ok=True)
+    if overwrite:
+        (out / CHECKPOINT).unlink(missing_ok=True)
+
+
+def scenario_echo(scenario) -> str:
+    """The scenario as canonical JSON: a checkpoint may only resume the same scenario."""
+    return json.dumps(scenario.model_dump(mode="json"), sort_keys=True)
+
+
+def save(out: Path, arrays: dict, meta: dict) -> None:
+    """Write ``checkpoint.npz`` atomically (temporary name, then rename)."""
+    data = {f"a_{name}": np.asarray(value) for name, value in arrays.items()}
+    data["meta"] = np.array(json.dumps(meta))
+    save_npz(Path(out) / CHECKPOINT, data)
+
+
+def load(out: Path, scenario) -> tuple[dict, dict]:
+    """Read ``checkpoint.npz``; InputError if it belongs to another scenario or model."""
+    path = Path(out) / CHECKPOINT
+    try:
+        with np.load(path) as data:
+            arrays = {name[2:]: data[name] for name in data.files if name.startswith("a_")}
+            meta = json.loads(str(data["meta"]))
+    except (OSError, ValueError, KeyError) as error:
+        raise InputError(f"{str(path)!r} is not a readable silo checkpoint ({error})") from None
+    if meta.get("scenario") != scenario_echo(scenario):
+        raise InputError(f"{str(path)!r} was written by a different scenario; resume with "
+                         "the same scenario file")
+    return arrays, meta
+
+
+def remove(out: Path) -> None:
+    """Delete the checkpoint of a finished run (the results are complete)."""
+    (Path(out) / CHECKPOINT).unlink(missing_ok=True)
+
+
+class Guard:
+    """Deferred SIGINT/SIGTERM and the periodic checkpoint clock of one run.
+
+    Use as a context manager around the run loop; call :meth:`due` between chunks. A
+    first signal sets :attr:`requested`; the loop then saves and raises
+    :class:`Interrupted`. Saving is spaced by ``seconds`` and by at least 20 times the
+    last save's duration, so checkpoints stay under 5 % of the run.
+    """
+
+    def __init__(self, seconds: float):
+        self.seconds = float(seconds)
+        self.requested = None
+        self._previous = {}
+        self._last = time.perf_counter()
+        self._cost = 0.0
+
+    def _handler(self, signum, frame):
+        if self.requested is not None:
+            raise Interrupted()              # second signal: stop now
+        self.requested = signum
+
+    def __enter__(self):
+        for number in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(ValueError):        # not in the main thread
+                self._previous[number] = signal.signal(number, self._handler)
+        return self
+
+    def __exit__(self, *exc):
+        for number, handler in self._previous.items():
+            with contextlib.suppress(ValueError, TypeError):
+                signal.signal(number, handler)
+        return False
+
+    def due(self) -> bool:
+        """True when a periodic checkpoint should be written now."""
+        return time.perf_counter() - self._last > max(self.seconds, 20.0 * self._cost)
+
+    def saved(self, started: float) -> None:
+        """Record that a checkpoint begun at ``started`` (perf_counter) was written."""
+        self._last = time.perf_counter()
+        self._cost = self._last - started
