@@ -99,12 +99,13 @@ def test_sandpile_angle_grows_with_dissipation():
     assert 20 < angles[0.8] < 34                               # near the lattice angle 30 deg
 
 
-def _channel(width=20, length=400, density=0.4, steps=4000, seed=1, **parameters):
+def _channel(width=20, length=400, density=0.4, steps=4000, seed=1, wall_model="random",
+             **parameters):
     from mesolab.silo.lattice_gas import LatticeGas
 
     kind = np.ones((length, width + 2), np.int8)
     kind[:, 1:-1] = 0
-    gas = LatticeGas(kind, seed=seed, periodic=True, wall_model="random", **parameters)
+    gas = LatticeGas(kind, seed=seed, periodic=True, wall_model=wall_model, **parameters)
     gas.fill(kind == 0, density)
     total = gas.total
     gas.advance(steps // 4)
@@ -121,15 +122,68 @@ def _channel(width=20, length=400, density=0.4, steps=4000, seed=1, **parameters
             "low_wavenumber_power": float(np.mean(along["power"][1:6]))}
 
 
-def test_density_waves_need_dissipation_and_rough_walls():
-    waves = _channel(**{**GAS, "b": 0.3})
-    smooth = _channel(**{**GAS, "p": 0.0, "q": 0.0, "b": 0.0})
-    print("dissipation + rough walls:", waves)
-    print("no dissipation, smooth walls:", smooth)
-    assert waves["low_frequency_power"] > 4 * smooth["low_frequency_power"]
-    assert waves["low_wavenumber_power"] > 3 * smooth["low_wavenumber_power"]
-    assert waves["variance"] > 1.4 * smooth["variance"]
-    assert waves["frequency_slope"] < -0.5                     # red spectrum (Peng: -4/3)
+# Fig. A.42 / Sect. A.5: "the density waves do not appear ... if the collision parameters
+# and the wall roughness parameter are equal to zero"; Peng & Herrmann (1994): both the
+# dissipation and the wall roughness are essential. The 2 x 2 matrix (dissipation
+# p = q = 0.2 on/off x roughness b = 0.3 on/off, the other Fig. A.27 parameters kept),
+# for both roughness variants of Sect. A.4 ("random": bounce in a random direction,
+# Peng & Herrmann; "stop": stopped at the wall, then scattered).
+MATRIX = {
+    "none": dict(p=0.0, q=0.0, b=0.0),
+    "dissipation": dict(b=0.0),
+    "roughness": dict(p=0.0, q=0.0, b=0.3),
+    "both": dict(b=0.3),
+    "roughness_stop": dict(p=0.0, q=0.0, b=0.3, wall_model="stop"),
+    "both_stop": dict(b=0.3, wall_model="stop"),
+}
+
+
+@pytest.fixture(scope="module")
+def wave_matrix():
+    result = {name: _channel(**{**GAS, **extra}) for name, extra in MATRIX.items()}
+    for name, values in result.items():
+        print(f"density waves, {name:15s}", {k: round(v, 4) for k, v in values.items()})
+    return result
+
+
+def test_no_density_waves_without_dissipation(wave_matrix):
+    """Without dissipation the gas falls rigidly: at fixed heights the density has no
+    low-frequency power, and the spatial spectrum stays at the baseline, with smooth or
+    rough walls (either variant). Rough walls alone never act here: particles falling
+    straight down do not hit the vertical walls unless collisions deflect them."""
+    base = wave_matrix["none"]
+    assert base["low_frequency_power"] < 0.01
+    for name in ("roughness", "roughness_stop"):
+        rough = wave_matrix[name]
+        assert rough["low_frequency_power"] < 0.01, name
+        assert rough["low_wavenumber_power"] < 1.5 * base["low_wavenumber_power"], name
+
+
+def test_density_waves_with_dissipation_and_rough_walls(wave_matrix):
+    base = wave_matrix["none"]
+    for name in ("both", "both_stop"):
+        waves = wave_matrix[name]
+        assert waves["low_frequency_power"] > 0.1 > 10 * base["low_frequency_power"], name
+        assert waves["low_wavenumber_power"] > 3 * base["low_wavenumber_power"], name
+        assert waves["variance"] > 1.4 * base["variance"], name
+        # a red spectrum in time (Peng & Herrmann: exponent -4/3; measured about -0.6)
+        assert waves["frequency_slope"] < base["frequency_slope"] - 0.3, name
+    # walls that stop particles strengthen the waves of the dissipative gas
+    assert wave_matrix["both_stop"]["low_wavenumber_power"] > \
+        1.3 * wave_matrix["dissipation"]["low_wavenumber_power"]
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "dissipation alone (b = 0) already makes density waves: low-wavenumber power 0.078 vs "
+    "0.024 without dissipation (x3.3; with rough walls 0.090 'random' / 0.130 'stop'), "
+    "low-frequency power 0.50 vs 0.00 (0.54 / 0.68 with rough walls). Peng & Herrmann "
+    "find none with smooth walls; here the inelastic collisions cluster the falling gas "
+    "by themselves (the clustering instability of dissipative gases) and roughness only "
+    "adds to it. Unresolved."))
+def test_no_density_waves_with_smooth_walls(wave_matrix):
+    base, smooth = wave_matrix["none"], wave_matrix["dissipation"]
+    assert smooth["low_wavenumber_power"] < 1.5 * base["low_wavenumber_power"]
+    assert smooth["low_frequency_power"] < 0.01
 
 
 def test_density_wave_examples_report_the_spectrum(tmp_path):
