@@ -246,6 +246,30 @@ class LatticeRun:
                        self.initial_position, s.node_a, s.node_b, self.lattice.strain(),
                        s.phase, s.alive)
 
+    # -- surface strain maps (output.strain_map_*; mesolab.analysis.surface_strain) ----
+    def write_strain_map(self, previous_step: int, final: bool = False) -> None:
+        """``strain_map_NNNNNNNN.{csv,npz}`` in the DIC format whenever the step passes a
+        multiple of ``output.strain_map_every``, and at the last step; records in
+        ``strain_maps.json`` (the DIC ``summary.json`` layout)."""
+        output, step = self.scenario.output, self.state.step
+        every = output.strain_map_every
+        if not every or not (step // every > previous_step // every or final):
+            return
+        from mesolab.analysis import surface_strain as ss
+
+        stem = self.out / f"strain_map_{step:08d}"
+        if final and stem.with_name(stem.name + ".npz").exists() and step % every == 0:
+            return  # written by the periodic rule at this very step
+        spacing = output.strain_map_spacing or 2.0 * self.scenario.specimen.cell
+        surface = ss.surface_strain_map(
+            self.initial_position, self.state.position - self.initial_position, spacing,
+            subset=output.strain_map_subset, face=(output.strain_map_face or ss.DEFAULT_FACE)
+            if self.state.dimension == 3 else None, index=step)
+        files = ss.write_strain_map(stem, surface, maps=output.strain_map_png)
+        ss.append_record(self.out / "strain_maps.json", ss.strain_map_record(surface, files,
+                                                                             step))
+    # -- end surface strain maps
+
     # -- the loop ---------------------------------------------------------------------
     def _should_stop(self) -> str | None:
         loading = self.scenario.loading
@@ -347,6 +371,7 @@ class LatticeRun:
                     last_checkpoint = time.perf_counter()
                     save_seconds = last_checkpoint - saving
                 reason = self._should_stop()
+                self.write_strain_map(before, final=reason is not None)  # strain maps
         except KeyboardInterrupt:
             self.wall_time = wall_before + time.perf_counter() - started
             self.write_tables()

@@ -66,6 +66,13 @@ class OutputConfig(Strict):
     every: int = Field(50, ge=1)  # steps between curve rows
     vtk_every: int = Field(5000, ge=0)  # steps between VTK snapshots (0: first and last)
     checkpoint_seconds: float = Field(30.0, gt=0)  # wall time between checkpoints
+    # -- surface strain maps in the DIC format (mesolab.analysis.surface_strain, Fig. 5.31)
+    strain_map_every: int = Field(0, ge=0)  # steps between strain_map_NNNNNNNN.* (0: off)
+    strain_map_spacing: float | None = Field(None, gt=0)  # grid spacing, m (default 2 g)
+    strain_map_subset: float | None = Field(None, gt=0)  # subset side, m (default 3 spacings)
+    strain_map_face: Literal["x-", "x+", "y-", "y+", "z-", "z+"] | None = None  # 3D face
+    strain_map_png: bool = False  # also the DIC module's PNG maps
+    # -- end surface strain maps
 
 
 class PhasesConfig(Strict):
