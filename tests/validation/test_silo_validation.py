@@ -168,15 +168,16 @@ def test_density_waves_with_dissipation_and_rough_walls(wave_matrix):
         assert waves["variance"] > 1.4 * base["variance"], name
         # a red spectrum in time (Peng & Herrmann: exponent -4/3; measured about -0.6)
         assert waves["frequency_slope"] < base["frequency_slope"] - 0.3, name
-    # walls that stop particles strengthen the waves of the dissipative gas
-    assert wave_matrix["both_stop"]["low_wavenumber_power"] > \
-        1.3 * wave_matrix["dissipation"]["low_wavenumber_power"]
+    # Not asserted: whether rough walls strengthen the waves of the dissipative gas. The
+    # low-wavenumber power with / without roughness is 1.66, 1.08, 1.15 ("stop") and
+    # 1.15, 0.90, 0.96 ("random") for seeds 1, 2, 3: within the seed scatter.
 
 
 @pytest.mark.xfail(strict=True, reason=(
     "dissipation alone (b = 0) already makes density waves: low-wavenumber power 0.078 vs "
-    "0.024 without dissipation (x3.3; with rough walls 0.090 'random' / 0.130 'stop'), "
-    "low-frequency power 0.50 vs 0.00 (0.54 / 0.68 with rough walls). Peng & Herrmann "
+    "0.024 without dissipation (x3.3, seed 1; x5.1 and x4.0 for seeds 2, 3; with rough "
+    "walls 0.090 'random' / 0.130 'stop'), low-frequency power 0.50 vs 0.00 (0.54 / 0.68 "
+    "with rough walls). Peng & Herrmann "
     "find none with smooth walls; here the inelastic collisions cluster the falling gas "
     "by themselves (the clustering instability of dissipative gases) and roughness only "
     "adds to it. Unresolved."))
