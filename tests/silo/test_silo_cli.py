@@ -100,11 +100,13 @@ frames = 5
     assert (out / "discharge.gif").is_file() and (out / "flow_counts.npy").is_file()
 
 
-def test_help_says_the_silo_kernels_are_serial(capsys):
+def test_help_explains_threads_and_resume(capsys):
     with pytest.raises(SystemExit):
         main(["silo", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "silo kernels" in text and "serial" in text and "--threads has no effect" in text
+    assert "--threads N sets the threads of the silo kernels" in text
+    assert "never depend on the thread count" in text
+    assert "--resume" in text and "--overwrite" in text
 
 
 # -- checkpoints and --resume -------------------------------------------------------------

@@ -93,7 +93,49 @@ def _activate(state, cell, row_length, offsets, weights, voids, count, listed):
     return count
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def _pick(state, mobility, void, row_length, offsets, weights, paths, disturbed, seed, step):
+    # the source a void takes its particle from: -2 none possible, -1 none this step
+    parity = (void // row_length) & 1
+    n_sources = offsets.shape[1]
+    total = 0.0
+    filled = 0
+    for k in range(n_sources):
+        w = weights[k]
+        cell_state = state[void + offsets[parity, k]]
+        if w <= 0.0 or cell_state < 0:
+            continue
+        if not _passable(state, void, parity, k, paths):
+            continue
+        if cell_state > 0:
+            filled += 1
+            total += w
+        elif disturbed:
+            total += w
+    if filled == 0:
+        return -2
+    target = cell_uniform(seed, step, void, 0) * total
+    picked = -1
+    for k in range(n_sources):
+        w = weights[k]
+        cell_state = state[void + offsets[parity, k]]
+        if w <= 0.0 or cell_state < 0 or (cell_state == 0 and not disturbed):
+            continue
+        if not _passable(state, void, parity, k, paths):
+            continue
+        picked = k
+        target -= w
+        if target < 0.0:
+            break
+    source = void + offsets[parity, picked]
+    if state[source] <= 0:
+        return -1
+    if mobility[source] < 1.0 and cell_uniform(seed, step, void, 1) >= mobility[source]:
+        return -1
+    return source
+
+
+@numba.njit(cache=True, parallel=True)
 def void_steps(state, travel, mobility, flow, voids, count, listed, claim_step, claim_priority,
                choice, priority, offsets, weights, paths, row_length, outlet, seed, first_step,
                steps, interval, disturbed, dilatancy, discharged, created):
@@ -125,7 +167,6 @@ def void_steps(state, travel, mobility, flow, voids, count, listed, claim_step, 
     discharged, created : int64 arrays (steps,)
         Out: particles leaving through the outlet, and copies created, per step.
     """
-    n_sources = offsets.shape[1]
     for s in range(steps):
         step = first_step + s
         out = 0
@@ -140,50 +181,20 @@ def void_steps(state, travel, mobility, flow, voids, count, listed, claim_step, 
                         voids[count] = c
                         count += 1
         discharged[s] = out
-        # phase 1: every void picks a source; claims resolved by the largest priority
+        # phase 1a (threads): every void picks a source, reading the state only; each
+        # writes its own choice[a] and priority[a]
+        for a in numba.prange(count):
+            choice[a] = _pick(state, mobility, voids[a], row_length, offsets, weights, paths,
+                              disturbed, seed, step)
+            priority[a] = (cell_hash(seed, step, voids[a], 2) & _HIGH32) | \
+                (np.uint64(voids[a]) & _LOW32)
+        # phase 1b: claims resolved by the largest priority (a commutative maximum, so
+        # the order of this serial pass does not matter)
         for a in range(count):
-            void = voids[a]
-            parity = (void // row_length) & 1
-            total = 0.0
-            filled = 0
-            for k in range(n_sources):
-                w = weights[k]
-                cell_state = state[void + offsets[parity, k]]
-                if w <= 0.0 or cell_state < 0:
-                    continue
-                if not _passable(state, void, parity, k, paths):
-                    continue
-                if cell_state > 0:
-                    filled += 1
-                    total += w
-                elif disturbed:
-                    total += w
-            if filled == 0:
-                choice[a] = -2
+            source = choice[a]
+            if source < 0:
                 continue
-            target = cell_uniform(seed, step, void, 0) * total
-            picked = -1
-            for k in range(n_sources):
-                w = weights[k]
-                cell_state = state[void + offsets[parity, k]]
-                if w <= 0.0 or cell_state < 0 or (cell_state == 0 and not disturbed):
-                    continue
-                if not _passable(state, void, parity, k, paths):
-                    continue
-                picked = k
-                target -= w
-                if target < 0.0:
-                    break
-            source = void + offsets[parity, picked]
-            if state[source] <= 0:
-                choice[a] = -1
-                continue
-            if mobility[source] < 1.0 and cell_uniform(seed, step, void, 1) >= mobility[source]:
-                choice[a] = -1
-                continue
-            rank = (cell_hash(seed, step, void, 2) & _HIGH32) | (np.uint64(void) & _LOW32)
-            choice[a] = source
-            priority[a] = rank
+            rank = priority[a]
             if claim_step[source] != step or rank > claim_priority[source]:
                 claim_step[source] = step
                 claim_priority[source] = rank

@@ -43,7 +43,7 @@ def _geometric(u, probability, limit):
     return n
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, velocity_y,
             class_start, class_count, class_masks, nearest_count, nearest_keys, horizontal,
             x_offset, y_offset, x_size, y_size, gravity):
@@ -61,7 +61,7 @@ def collide(moving, rest, kind, seed, step, p, q, k, g, popcount, velocity_x, ve
     incoming mask is in its own class, so mass and momentum are conserved exactly.
     """
     rows, columns = moving.shape
-    for r in range(rows):
+    for r in numba.prange(rows):       # each site reads and writes only itself
         for c in range(columns):
             mask = np.int64(moving[r, c])
             if mask == 0 or kind[r, c] != 0:
@@ -125,9 +125,9 @@ def _neighbour(r, c, i, row_step, column_step, rows, columns, periodic):
     return rd, cd
 
 
-@numba.njit(cache=True)
-def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, step, h, g,
-              capacity, row_step, column_step, nearest, down, periodic, flow, popcount):
+@numba.njit(cache=True, parallel=True)
+def move_rest(moving, rest, new_rest, proposal, accepted, incoming, empty, kind, seed, step, h,
+              g, capacity, row_step, column_step, nearest, down, periodic, flow, popcount):
     """First propagation step: particles at rest move to empty neighbouring sites.
 
     Each site with particles at rest proposes at most one move of a resting particle
@@ -148,15 +148,19 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
     with probability g towards a random empty site below (the velocity of that ``down``
     direction; our addition -- the thesis applies g at collisions only, which never starts
     a resting fill). Returns the particles that left through an open outlet.
+
+    Gather formulation (threads): every loop writes only its own site -- a receiving
+    site records the direction it accepted (``incoming``) and the last loop adds the
+    arrival there -- so the result does not depend on the number of threads.
     """
     rows, columns = rest.shape
     new_rest[:, :] = rest
     proposal[:, :] = -1
-    for r in range(rows):
+    for r in numba.prange(rows):
         for c in range(columns):
             empty[r, c] = kind[r, c] == 2 or (kind[r, c] == 0 and rest[r, c] == 0
                                               and moving[r, c] == 0)
-    for r in range(rows):
+    for r in numba.prange(rows):
         for c in range(columns):
             count = rest[r, c]
             if count == 0 or kind[r, c] != 0:
@@ -195,9 +199,11 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                 rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
                 if rd >= 0 and empty[rd, cd]:
                     proposal[r, c] = i
-    # each receiving site accepts the proposal of highest priority
+    # each receiving site accepts the proposal of highest priority; a source proposes to
+    # one site only, so each ``accepted`` flag has a single writer
     accepted[:, :] = 0
-    for r in range(rows):
+    incoming[:, :] = -1
+    for r in numba.prange(rows):
         for c in range(columns):
             if kind[r, c] == 1:
                 continue
@@ -221,13 +227,17 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                     best = priority
                     winner = i
             if winner >= 0:
+                incoming[r, c] = winner
                 rs = r - row_step[winner]
                 if periodic:
                     rs %= rows
                 accepted[rs, c - column_step[rs & 1, winner]] = 1
-    out = 0
-    for r in range(rows):
+    outs = np.zeros(rows, np.int64)
+    for r in numba.prange(rows):
         for c in range(columns):
+            if incoming[r, c] >= 0 and kind[r, c] == 0:
+                new_rest[r, c] += 1                  # the accepted arrival
+                flow[r, c] += 1
             count = rest[r, c]
             if count == 0 or kind[r, c] != 0:
                 continue
@@ -237,10 +247,7 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                 rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
                 new_rest[r, c] -= 1
                 if kind[rd, cd] == 2:
-                    out += 1
-                else:
-                    new_rest[rd, cd] += 1
-                    flow[rd, cd] += 1
+                    outs[r] += 1
                 continue
             if count > capacity and i < 0:
                 # no room and nothing above: the extra particles leave in random directions
@@ -277,10 +284,10 @@ def move_rest(moving, rest, new_rest, proposal, accepted, empty, kind, seed, ste
                                 new_rest[r, c] -= 1
                                 break
                             pick -= 1
-    return out
+    return outs.sum()
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, step, p, b,
            stop_at_walls, capacity, row_step, column_step, periodic, flow):
     """Second propagation step: moving particles hop to the neighbour their velocity
@@ -291,14 +298,15 @@ def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, ste
     holding ``capacity`` particles at rest excludes moving particles: they bounce straight
     back (``opposite``). A particle whose outgoing direction is already taken comes to
     rest. ``rest`` is updated in place. Returns the particles that left through an open
-    outlet."""
+    outlet. Arrivals are gathered and reflections stay at their site, so each loop writes
+    only its own site (thread-count independent)."""
     rows, columns = moving.shape
     new_moving[:, :] = 0
-    out = 0
-    for r in range(rows):
+    outs = np.zeros(rows, np.int64)
+    for r in numba.prange(rows):
         for c in range(columns):
             blocked[r, c] = kind[r, c] == 0 and rest[r, c] >= capacity
-    for r in range(rows):
+    for r in numba.prange(rows):
         for c in range(columns):
             if kind[r, c] != 0 or blocked[r, c]:
                 continue
@@ -314,7 +322,7 @@ def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, ste
                     new_moving[r, c] = np.int64(new_moving[r, c]) | (1 << i)
                     arrived += 1
             flow[r, c] += arrived
-    for r in range(rows):
+    for r in numba.prange(rows):
         for c in range(columns):
             mask = np.int64(moving[r, c])
             if mask == 0 or kind[r, c] != 0:
@@ -326,7 +334,7 @@ def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, ste
                 rd, cd = _neighbour(r, c, i, row_step, column_step, rows, columns, periodic)
                 target = 1 if rd < 0 else kind[rd, cd]
                 if target == 2:
-                    out += 1
+                    outs[r] += 1
                     continue
                 if target == 0:
                     if not blocked[rd, cd]:
@@ -362,7 +370,7 @@ def stream(moving, new_moving, rest, blocked, kind, reflect, opposite, seed, ste
                     rest[r, c] += 1
                 else:
                     new_moving[r, c] = np.int64(new_moving[r, c]) | (1 << j)
-    return out
+    return outs.sum()
 
 
 @numba.njit(cache=True)

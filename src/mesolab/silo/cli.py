@@ -14,15 +14,16 @@ from pathlib import Path
 
 from mesolab.config import read_toml
 
-SERIAL_NOTE = ("note: the silo kernels (void automaton and lattice gas) are serial; "
-               "--threads has no effect on silo runs, and results never depend on it. "
-               "A checkpoint is written every [run] checkpoint_seconds (default 60 s) and on "
-               "Ctrl-C/SIGTERM; --resume continues it to the same results.")
+THREADS_NOTE = ("note: --threads N sets the threads of the silo kernels (lattice gas: every "
+                "phase; void automaton: the choice of sources, while the moves are serial); "
+                "results never depend on the thread count. A checkpoint is written every "
+                "[run] checkpoint_seconds (default 60 s) and on Ctrl-C/SIGTERM; --resume "
+                "continues it to the same results.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``mesolab silo``."""
-    parser.epilog = SERIAL_NOTE
+    parser.epilog = THREADS_NOTE
     parser.add_argument("scenario", metavar="SCENARIO.toml",
                         help="silo scenario: [silo], [automaton], [run] tables (SI units)")
     parser.add_argument("--out", metavar="DIR", default=None,

@@ -218,6 +218,7 @@ class LatticeGas:
         self._new_rest = np.zeros_like(self.rest)
         self._proposal = np.zeros(kind.shape, np.int8)
         self._accepted = np.zeros(kind.shape, np.uint8)
+        self._incoming = np.zeros(kind.shape, np.int8)
         self._scratch = np.zeros(kind.shape, np.uint8)
         self.flow = np.zeros(kind.shape, np.int64)
         self.tables = collision_table()
@@ -289,7 +290,8 @@ class LatticeGas:
                     self.add(feed, added)
             self.collide()
             out += _kernels_gas.move_rest(self.moving, self.rest, self._new_rest,
-                                          self._proposal, self._accepted, self._scratch,
+                                          self._proposal, self._accepted, self._incoming,
+                                          self._scratch,
                                           self.kind, self.seed, self.step, self.h, self.g,
                                           self.capacity, self.row_step, self.column_step,
                                           NEAREST, DOWN, self.periodic, self.flow,
