@@ -87,21 +87,38 @@ def test_crack_starts_at_the_notch(bent):
     assert np.all(first[:, 3] < depth / 2)
 
 
-def test_group_force_matches_section_stress_in_tension():
-    """The force on the pulled face over its area equals the stress of stress.py (the
-    calibrated lambda includes lateral contraction, the force scale the affine one)."""
-    from mesolab.analysis.stress import SpecimenGauge, StressCalibration
+def tension_forces(p):
+    """Forces on the pulled and the held face of an elastic square in tension, N, and
+    the macroscopic strain."""
+    from mesolab.analysis.stress import SpecimenGauge
+    from mesolab.lattice.material import Material
 
-    lattice, setup = make_lattice(size=[12.0, 12.0], fracture=False)
+    material = Material(eps_min=2e-3, p=p, p_compression=p)
+    lattice, setup = make_lattice(size=[12.0, 12.0], fracture=False, material=material)
     s = lattice.state
     area = 12.0 * 1.0  # width x unit thickness
     factor = force_area(s, lattice.table, setup.section_point, setup.face_normal, area)
-    meter = GroupForce(s, lattice.table, setup.moving, setup.face_normal, factor)
+    pulled = GroupForce(s, lattice.table, setup.moving, setup.face_normal, factor)
+    held = GroupForce(s, lattice.table, setup.held, -setup.face_normal, factor)
     gauge = SpecimenGauge(lattice, setup)
-    calibration = StressCalibration("tension", 1.0, gauge.shear_norm)
-    for _ in range(30):
-        lattice.advance(100)
-        calibration.update(gauge.measure())
-    stress = calibration.stress(gauge.measure().raw_stress)
-    assert meter.measure() / area == pytest.approx(stress, rel=0.15)
-    assert meter.measure() > 0
+    lattice.advance(3000)
+    return pulled.measure(), held.measure(), gauge.measure().strain
+
+
+def test_group_forces_balance_in_tension():
+    """The machine pulls the top face as hard as it holds the bottom one (the beam
+    forces include the bending terms; their axial part alone is 20 % short)."""
+    pulled, held, strain = tension_forces(0.6)
+    assert pulled > 0 and strain > 0
+    assert held == pytest.approx(pulled, rel=0.01)
+
+
+def test_bending_springs_stiffen_the_lattice():
+    """Larger p = k_b/k_l: lower Poisson's ratio and a stiffer lattice (Fig. 4.29); in
+    force units the modulus is near E (within the 30 % the affine scale allows)."""
+    young = {}
+    for p in (0.2, 0.6):
+        pulled, held, strain = tension_forces(p)
+        young[p] = pulled / 12.0 / strain
+    e = 20e9
+    assert 0.8 * e < young[0.2] < young[0.6] < 1.3 * e

@@ -1,50 +1,109 @@
-"""Forces in N at boundary node groups, consistent with the stress of ``stress.py``.
+"""Forces in N at boundary node groups, balanced by the lattice's own update rule.
 
-The lattice has no forces (Sect. 4.8). Eq. 4.24 gives a section force
-F = A * sum_i eps_i (n_i . n_A) k_l,i E_i up to the area factor; ``stress.py`` fixes that
-factor so that sigma = sum k_l E eps |n.n_A| / (lambda sum k_l) has the elastic slope E.
-Here every beam carries the axial force
+The lattice has no forces (Sect. 4.8): a node moves by the weighted average of what its
+beams "want" (Eq. 4.10). Once the motion has settled the weighted sum vanishes at every
+free node,
 
-    f_i = a k_l,i E_i eps_i,     a = A_sec / sum_{j in sec} k_l,j |n_j . n_A|^3     (m^2)
+    sum_i s_i g_i = 0,     g_i = [ -k_l,i eps_i n_i + k_b,i (R(phi_i) v_i - v_i)
+                                   + k_t,i (T_i v_i - v_i) ] / d_init,i            (1)
 
-where the sum runs over the beams crossing a reference section of area A_sec (2D: width
-times ``thickness``; 3D: the section's area) with unit normal n_A. For a uniform
-macroscopic strain eps along n_A without lateral strain each crossing beam has strain
-eps (n.n_A)^2, so sum_sec f_i (n_i.n_A) = A_sec * (the stress of stress.py with the
-affine lambda = sum k_l |c|^3 / sum k_l): forces and stresses use one beam-force
-definition. (The runner's calibrated lambda also contains the lateral contraction; for
-the default p = 0.6 lattice it is within a few per cent of the affine one, see
-tests/lattice/test_chapter5_bending.py.)
+(s_i = +1 at the beam's end B, -1 at end A; the D, B and T terms of Eq. 4.10, i.e. the
+kernels' ``align`` array), so the g_i are the lattice's internal forces in units of
+k_l: equal and opposite at the two ends of a beam, balanced at every free node. The
+force a group of constrained nodes receives from the machine along a unit direction d
+balances the beams that join the group to the rest of the specimen,
 
-The force a group of constrained nodes receives from the machine, along a unit
-direction d, balances the beams that join the group to the rest of the specimen:
+    F = - K sum_{beams i with one end in the group} s_i g_i . d,                   (2)
 
-    F = - sum_{beams i with one end in the group} f_i (u_i . d),
+and the loads on all groups then sum to zero (tested: the load equals the two support
+reactions). The Eq. 4.24 form, the axial part -k_l eps n alone, is *not* balanced: the
+bending terms carry part of every transverse force, so at a one-node bending load the
+axial part is half the force and at a 1.5 g wide group it is 20 % short (measured).
 
-u_i the unit vector from the group node to the beam's other end (a tensile beam pulls
-the node inwards, so the machine pulls outwards). Beams inside the group cancel and are
-left out; removed beams carry nothing.
+The scale K (N per unit k_l strain) is one number per specimen,
+
+    K = a E_bar,   a = A_sec L_n / sum_all k_l,i d_i (n_i . n_A)^4                (m^2)
+                   E_bar = sum_all k_l,i E_i d_i / sum_all k_l,i d_i,   c_i = n_i . n_A
+
+with A_sec the area of a cross-section with unit normal n_A (2D: width times
+``thickness``; 3D: the section's area) and L_n the specimen's extent along n_A. The sum
+over all beams is the exact average over every section position of the single-section
+sum sum_sec k_l |n.n_A|^3 (a beam of length d crosses d |c| of the sections), so a does
+not depend on which beams happen to cross one section (about 20 at D = 10 g). Under a
+uniform strain eps along n_A without lateral strain (affine, no bending) a section then
+carries A_sec E_bar eps: the stress of ``stress.py`` with the affine lambda. A single K
+keeps (2) balanced for any phase mix (per-beam k_l E weights, as in Eq. 4.24, are not:
+with Table 5.6's E = 200 GPa k_l they weight beams by k_l^2). Measured on a one-phase
+p = 0.6 lattice in uniaxial tension, F/(A eps) is 1.13-1.18 E (the bending springs
+stiffen the lattice beyond the affine estimate; 0.94-0.97 E at p = 0.2): that is the
+lattice's modulus in these force units, the one to use in elastic checks.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from mesolab.analysis.stress import crossing_beams
+
+def _extent(position: np.ndarray, normal: np.ndarray) -> float:
+    along = position @ normal
+    return float(along.max() - along.min())
+
+
+def _fourth_moment(state, table, normal):
+    cosine = state.direction @ normal
+    return table[state.phase, 0] * state.initial_length * cosine**4
 
 
 def force_area(state, table: np.ndarray, point: np.ndarray, normal: np.ndarray,
                area: float) -> float:
-    """The factor ``a`` of the module docstring, m^2 (per unit k_l E eps)."""
-    beams = crossing_beams(state.position, state.node_a, state.node_b, point, normal)
-    if len(beams) == 0:
+    """The factor ``a`` of the module docstring, m^2 (force per unit k_l E eps).
+
+    Parameters
+    ----------
+    state : LatticeState
+        Initial (undeformed) state; ``direction`` and ``initial_length`` are used.
+    table : ndarray
+        Material table (column 0: k_l).
+    point : ndarray
+        A point of the reference section, m (kept for the call signature; the average
+        over all section positions makes it irrelevant).
+    normal : ndarray
+        Unit normal n_A of the reference section.
+    area : float
+        Cross-section area A_sec, m^2.
+    """
+    del point
+    normal = np.asarray(normal, float)
+    moment = float(np.sum(_fourth_moment(state, table, normal)))
+    if not moment > 0:
         return float("nan")
-    cosine = np.abs(state.direction[beams] @ normal)
-    return float(area / np.sum(table[state.phase[beams], 0] * cosine**3))
+    return float(area * _extent(state.position, normal) / moment)
+
+
+def mean_modulus(state, table: np.ndarray) -> float:
+    """E_bar of the module docstring, Pa (= E for one phase): the k_l d weighted mean,
+    the same in every direction."""
+    weight = table[state.phase, 0] * state.initial_length
+    return float(np.sum(weight * table[state.phase, 6]) / np.sum(weight))
 
 
 class GroupForce:
-    """Force in N on one boundary node group along a fixed direction (see module)."""
+    """Force in N on one boundary node group along a fixed direction, Eq. (2).
+
+    Parameters
+    ----------
+    state : LatticeState
+        The running state; its ``align`` array (the g_i of Eq. 1 from the last step)
+        is read at every :meth:`measure`.
+    table : ndarray
+        Material table (columns 0: k_l, 6: E).
+    nodes : ndarray of int
+        The group's nodes.
+    direction : ndarray
+        Unit direction of the force the machine applies.
+    area_factor : float
+        ``a`` from :func:`force_area`, m^2.
+    """
 
     def __init__(self, state, table: np.ndarray, nodes: np.ndarray, direction: np.ndarray,
                  area_factor: float):
@@ -53,18 +112,15 @@ class GroupForce:
         in_a = member[state.node_a]
         in_b = member[state.node_b]
         self.beams = np.flatnonzero(in_a ^ in_b)
-        # +1: node A is in the group, so u (group -> other end) = +n
-        self.sign = np.where(in_a[self.beams], 1.0, -1.0)
-        phase = state.phase[self.beams]
-        self.stiffness = area_factor * table[phase, 0] * table[phase, 6]
+        # align is end B's share: +1 where the group holds end B, -1 where it holds A
+        self.sign = np.where(in_b[self.beams], 1.0, -1.0)
         self.direction = np.asarray(direction, float)
+        self.scale = area_factor * mean_modulus(state, table)  # K, N
         self.state = state
 
     def measure(self) -> float:
         """Force the machine applies to the group along ``direction``, N."""
         s = self.state
         b = self.beams
-        strain = np.where(s.alive[b], (s.length[b] - s.initial_length[b])
-                          / s.initial_length[b], 0.0)
-        along = (s.direction[b] @ self.direction) * self.sign
-        return float(-np.sum(self.stiffness * strain * along))
+        share = np.where(s.alive[b], (s.align[b] @ self.direction) * self.sign, 0.0)
+        return float(-self.scale * np.sum(share))

@@ -22,8 +22,21 @@ from mesolab.errors import InputError
 from mesolab.lattice.model import ALONG_AXIS, FULL_VECTOR, Boundary
 from mesolab.loading.geometry import bending_dimensions, nooru_mohamed_dimensions
 
-#: half-width of the support and load node groups, in cells g
+#: half-width of the Nooru-Mohamed groups and (legacy) bending groups, in cells g
 GROUP_HALF_WIDTH = 1.5
+#: half-width of each bending support, in cells g (0: the one node nearest the line)
+SUPPORT_HALF_WIDTH = 0.0
+#: half-width of the bending load group, in cells g
+LOAD_HALF_WIDTH = 1.5
+
+
+def _nearest_group(position, nodes, x, half):
+    """Nodes of ``nodes`` within ``half`` of x; at least the one nearest x."""
+    distance = np.abs(position[nodes, 0] - x)
+    chosen = nodes[distance <= half]
+    if len(chosen) == 0 and len(nodes):
+        chosen = nodes[[int(np.argmin(distance))]]
+    return chosen
 
 
 def _face(position, axis, value, tolerance):
@@ -43,12 +56,12 @@ def bending_setup(position: np.ndarray, size, increment: float, cell: float, loa
     dimension = position.shape[1]
     size = np.asarray(size, float)
     tolerance = 1e-6 * cell
-    half = GROUP_HALF_WIDTH * cell
+    support = SUPPORT_HALF_WIDTH * cell
     bottom = _face(position, 1, 0.0, tolerance)
     top = _face(position, 1, size[1], tolerance)
-    left = bottom[np.abs(position[bottom, 0] - dims["overhang"]) <= half]
-    right = bottom[np.abs(position[bottom, 0] - dims["overhang"] - dims["span"]) <= half]
-    load = top[np.abs(position[top, 0] - size[0] / 2) <= half]
+    left = _nearest_group(position, bottom, dims["overhang"], support)
+    right = _nearest_group(position, bottom, dims["overhang"] + dims["span"], support)
+    load = _nearest_group(position, top, size[0] / 2, LOAD_HALF_WIDTH * cell)
     for name, nodes in (("left support", left), ("right support", right), ("load", load)):
         if len(nodes) == 0:
             raise InputError(f"no nodes found for the {name} of the bending test; use a "
