@@ -1,10 +1,12 @@
 """Boundary groups of the three-point bending and Nooru-Mohamed tests (Sect. 5.1, 5.7).
 
-Three-point bending (Fig. 3.13): the supports and the load are small node groups, as in
-a test with narrow steel rollers: nodes of the bottom face within ``1.5 g`` of each
-support line (the left one a pin: both directions held; the right one a roller: only
-the vertical held) and nodes of the top face within ``1.5 g`` of mid-span, moved down by
-one increment per step (displacement control, smooth: only the vertical imposed).
+Three-point bending (Fig. 3.13): each support is the one bottom-face node nearest its
+line (the left a pin: both directions held; the right a roller: only the vertical
+held), so the beam turns freely over its supports as on the thesis's rollers; a group
+of nodes held over +-1.5 g acted as a clamp (elastic slope 26 % above Timoshenko's at
+D = 10 g, tests/lattice/test_bending_elastic.py). The load is the top-face nodes within
+1.5 g of mid-span, moved down by one increment per step (displacement control, smooth:
+only the vertical imposed), like a narrow loading platen.
 
 Nooru-Mohamed (Fig. 5.9, after [111]): the bottom face is glued (held fully); the top
 face is pulled up (displacement control, horizontal free) once the shear force has been
