@@ -31,7 +31,8 @@ over all beams is the exact average over every section position of the single-se
 sum sum_sec k_l |n.n_A|^3 (a beam of length d crosses d |c| of the sections), so a does
 not depend on which beams happen to cross one section (about 20 at D = 10 g). Under a
 uniform strain eps along n_A without lateral strain (affine, no bending) a section then
-carries A_sec E_bar eps: the stress of ``stress.py`` with the affine lambda. A single K
+carries A_sec E_bar eps (one phase: A_sec E eps, the stress of ``stress.py`` with the
+affine lambda; several phases: their k_l d weighted mean modulus). A single K
 keeps (2) balanced for any phase mix (per-beam k_l E weights, as in Eq. 4.24, are not:
 with Table 5.6's E = 200 GPa k_l they weight beams by k_l^2). Measured on a one-phase
 p = 0.6 lattice in uniaxial tension, F/(A eps) is 1.13-1.18 E (the bending springs
