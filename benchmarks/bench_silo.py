@@ -7,6 +7,10 @@ voids, which is why the figure is large.
 
     python benchmarks/bench_silo.py            # 2D presets + 3D mass-flow silo + gas
     python benchmarks/bench_silo.py --quick    # smaller 3D case
+    NUMBA_NUM_THREADS=1 python benchmarks/bench_silo.py --quick   # one thread
+
+Threads: the lattice-gas phases run in parallel; in the void automaton only the
+choice of sources does (claims and moves are serial), so it gains less.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import argparse
 import os
 import time
 
+import numba
 import numpy as np
 
 from mesolab.silo import PRESETS, build_silo
@@ -45,7 +50,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
-    print(f"machine: {os.cpu_count()} CPU cores (kernels are single-threaded)")
+    print(f"machine: {os.cpu_count()} CPU cores; Numba threads: {numba.get_num_threads()}")
     total = [0, 0.0]
     for preset in ("mass_flow", "funnel_flow"):
         silo = build_silo(**PRESETS[preset], cell=0.001)
@@ -69,14 +74,14 @@ def main() -> None:
     kind[:2, silo.outlet % kind.shape[1]] = 2
     gas = LatticeGas(kind, seed=1)
     gas.fill(silo.fill, 1.0)
-    gas.advance(1)
+    gas.advance(1)  # compile outside the timing
     gas.open_outlet()
     started = time.perf_counter()
     gas.advance(2000)
     wall = time.perf_counter() - started
     sites = int(np.count_nonzero(kind == 0))
     print(f"{'2D lattice gas, mass flow, 1.5 mm':38s} sites {sites:>9,d}  steps   2,000  "
-          f"wall {wall:7.2f} s  site updates/s {sites * 2000 / wall:10.3g}")
+          f"wall {wall:7.2f} s  cell updates/s {sites * 2000 / wall:10.3g}")
 
 
 if __name__ == "__main__":
