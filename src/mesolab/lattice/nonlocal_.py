@@ -17,7 +17,19 @@ Choices made here:
   centres and lengths (strains before failure are ~1e-3, so distances change by far
   less than l_c); rebuild with :func:`build_neighbours` if a run needs otherwise;
 * ``|cos a_ki|`` is recomputed at every call from the *current* unit directions, since
-  beams rotate, and it costs one dot product per pair.
+  beams rotate, and it costs one dot product per pair;
+* "all beams within the radius" (Sect. 4.6) is read as all *live* beams: a removed beam
+  carries neither load nor strain. The other reading, removed beams with the strain of
+  their current node distance, was tried (one-phase 5 x 5 cm, g = 2 mm, p = 0.6,
+  eps_min = 0.0002, l_c = 2 g): every removal then raises its neighbours' non-local
+  strain, removals cascade (624 beams broken at once instead of 130) and the specimen
+  is weaker and more brittle (5.15 MPa, ductility 1.006) than with live beams only
+  (5.77 MPa, 1.17) - the opposite of the trend of Sect. 5.5;
+* beams of every phase are averaged together. The thesis uses the non-local strain for
+  one-phase material (Sect. 4.6, 5.5); in three-phase concrete the mean mixes bond beams
+  (eps_min 0.0005) with stiff aggregate beams, lifting the bond's effective threshold
+  (5 cm, g = 2 mm, Table 5.6, 40 %: 7.5 MPa at l_c = 0, 16.0 MPa at l_c = 2 mm, with a
+  rising plateau of diffuse damage instead of a softening branch).
 
 The pair search uses :class:`scipy.spatial.cKDTree`, O(M) for a fixed l_c. Memory:
 about 12 bytes per pair, pairs ~ M * (area or volume of the 3 l_c ball) / (space per
