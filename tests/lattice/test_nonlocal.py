@@ -118,3 +118,67 @@ def test_bad_inputs():
         nonlocal_strain(np.zeros(9), direction, np.ones(10, bool), neighbours)
     with pytest.raises(InputError, match="direction"):
         nonlocal_strain(np.zeros(10), direction[:, :1], np.ones(10, bool), neighbours)
+
+
+def _first_removal(lattice, limit=3000):
+    """Step at which the first beam of a lattice is removed (None: not within limit)."""
+    for step in range(1, limit + 1):
+        lattice.advance(1)
+        if not lattice.state.alive.all():
+            return step
+    return None
+
+
+def test_nonlocal_strain_delays_the_first_fracture():
+    """Eq. 4.20 is a weighted mean of live beams' strains, so no beam's non-local strain
+    exceeds the largest local one: until the first removal both runs are identical and
+    the non-local one cannot break first; averaging the strain peaks away (l_c = 2 g)
+    delays it (Sect. 5.5: strength grows with l_c)."""
+    from lattice_helpers import make_lattice
+
+    from mesolab.lattice.material import Material
+    from mesolab.lattice.model import Lattice
+    from mesolab.lattice.scenario import NonlocalConfig
+
+    material = Material(eps_min=2e-4, p=0.6)
+    steps = {}
+    for factor in (0.0, 1.0, 2.0):
+        # 5e-7 nominal strain per step: slow enough for the lattice to follow (the first
+        # removal comes at a nominal strain near eps_min, not in the loaded face's layer)
+        lattice, _ = make_lattice(size=[8.0, 8.0], increment=4e-6, material=material)
+        if factor:
+            lattice = Lattice(lattice.state, lattice.materials, lattice.boundary,
+                              nonlocal_=NonlocalConfig(length=factor))
+        steps[factor] = _first_removal(lattice, 5000)
+    assert steps[0.0] is not None and steps[2.0] is not None
+    assert steps[0.0] <= steps[1.0] <= steps[2.0]
+    assert steps[0.0] * 5e-7 > 0.5 * material.eps_min
+    assert steps[2.0] > 1.5 * steps[0.0]  # measured 244, 447, 533 steps
+
+
+@pytest.mark.validation
+def test_one_phase_tension_strength_peak_strain_and_ductility_grow_with_lc(tmp_path):
+    """Sect. 5.5, Figs. 5.24-5.25 at reduced size (5 cm, g = 2 mm, p = 0.6, local
+    eps_min = 0.0002): l_c = 0 vs 2 g. Ductility here is the post-peak strain, from the
+    peak to where the stress falls for good below half of it. Measured: 2.87 -> 5.77 MPa,
+    1.5e-4 -> 2.9e-4, post-peak strain 8e-7 -> 5e-5 (about 60 s)."""
+    from mesolab.lattice import verify
+
+    results = {}
+    for factor in (0, 2):
+        data = {"specimen": {"dimension": 2, "size": [0.05, 0.05], "cell": 0.002, "seed": 1},
+                "material": {"k_l": 1.0, "p": 0.6, "eps_min": 0.0002, "young": 20e9},
+                "loading": {"test": "tension", "max_strain": 0.003,
+                            "stop_at_fraction_of_peak": 0.2},
+                "output": {"every": 10, "vtk_every": 0}}
+        if factor:
+            data["nonlocal"] = {"length": factor * 0.002}
+        summary = verify.run_scenario(data, tmp_path / f"lc{factor}")
+        strain, stress = summary["_curve"][:, 1], summary["_curve"][:, 2]
+        peak = int(np.argmax(stress))
+        assert stress[-1] < 0.5 * stress[peak]  # the softening branch was recorded
+        last = np.flatnonzero(stress >= 0.5 * stress[peak])[-1]
+        results[factor] = (stress[peak], strain[peak], strain[last] - strain[peak])
+    for quantity in range(3):
+        assert results[2][quantity] > results[0][quantity]
+    assert results[2][2] > 5 * results[0][2]
