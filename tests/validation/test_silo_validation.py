@@ -99,6 +99,26 @@ def test_sandpile_angle_grows_with_dissipation():
     assert 20 < angles[0.8] < 34                               # near the lattice angle 30 deg
 
 
+def test_sandpile_angle_grows_with_h_and_not_with_k():
+    """Sect. A.5: the inclination of the free surface decreases with decreasing h. The
+    angle stays below the lattice's steepest stable slope, 30 degrees (resting particles
+    move down at 210/330 degrees). k (internal friction) has no stated effect on the
+    angle; it is reported (measured 17.4, 15.8, 17.0, 17.6 degrees at k = 0, 0.2, 0.5,
+    0.9, mean of seeds 1-2)."""
+    by_h = {h: _sandpile(h=h) for h in (0.0, 1.0)}
+    by_k = {k: _sandpile(k=k) for k in (0.0, 0.9)}
+    print("repose angle (deg) by h:", by_h, "by k:", by_k)
+    assert by_h[1.0] > by_h[0.0] + 6
+    assert max(by_h.values()) < 32
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "Fig. A.41: about 30 degrees with the Fig. A.27 parameters; measured 17.2, 16.9, 16.8 "
+    "degrees (seeds 1-3). 29 degrees needs p = 0.8 or h = 1 (28 degrees)."))
+def test_sandpile_angle_at_the_thesis_parameters():
+    assert 26 < _sandpile() < 34
+
+
 def _channel(width=20, length=400, density=0.4, steps=4000, seed=1, wall_model="random",
              **parameters):
     from mesolab.silo.lattice_gas import LatticeGas

@@ -245,10 +245,14 @@ def _fed(setup: GasSetup, steps: int) -> int:
 
 
 def sandpile_angle(gas: LatticeGas) -> float:
-    """Angle of repose (degrees) of the heap: surface = top occupied row per column."""
-    occupied = gas.particles() > 0
-    rows = np.arange(occupied.shape[0])[:, None]
-    floor = int(np.flatnonzero((gas.kind == 0).any(axis=1)).min())
-    top = np.where(occupied, rows, floor - 1).max(axis=0) - floor + 1
-    top = np.where((gas.kind == 0).any(axis=0), np.maximum(top, 0), 0)
-    return analysis.repose_angle(top, 1.0, math.sqrt(3.0) / 2.0)
+    """Angle of repose (degrees) of the heap (Fig. A.41).
+
+    The surface height of a column is the number of its sites holding particles at rest
+    (the bed packs at one particle per site), not its highest occupied site: particles
+    in flight and the feed point would otherwise make the surface spiky and the angle
+    depend on the seed (measured 17.8, 5.9, 16.0 degrees for seeds 1-3 with the Fig.
+    A.27 parameters; 17.2, 16.9, 16.8 degrees with this surface).
+    """
+    resting = (gas.kind == 0) & (gas.rest > 0)
+    height = resting.sum(axis=0)
+    return analysis.repose_angle(height, 1.0, math.sqrt(3.0) / 2.0)
