@@ -5,7 +5,8 @@ The same four gather passes as in 2D (see ``_kernels2d``), with quaternions:
 1. springs, grouped by node: bending rotation about the plane normal p (Eq. 4.15);
    torsion and twist with the
    node-order sign f, the sin^2(alpha) projection and swirl counters (Eq. 4.16-4.17).
-   Each beam end accumulates its springs' rotations in the node's pair order;
+   Each beam end accumulates its springs' rotations in the node's pair order
+   (``_springs3d``, where the pass is laid out for SIMD);
 2. beams: fracture check, D, B (Eq. 4.9) and T terms, with DeltaB = B_A * B_B;
 3. nodes: Eq. 4.10 and boundary conditions;
 4. beams: new geometry; the second direction t is projected orthogonal to n and turned
@@ -31,7 +32,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 from numba import prange
 
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
@@ -41,193 +41,16 @@ from mesolab.lattice._kernels2d import (
     K_L,
     K_T,
     LOCAL,
-    angle_from,
     bending_stiffness,
     exceeds_limits,
     local_strain_pass,
     removal_strain,
-    wrap_angle,
 )
 from mesolab.lattice._kernels_nonlocal import nonlocal_strain
+from mesolab.lattice._springs3d import FAST, spring_pass
 
-#: |n_C x n_D|^2 below which the plane normal is kept from the last step (original: 1e-4).
-PARALLEL_THRESHOLD = 1e-4
-#: A jump of the off-plane angle difference across +-pi counts one swirl (original: 3 rad).
-SWIRL_JUMP = 3.0
-#: Floating-point freedoms for the hot passes: fused multiply-add, reciprocal instead of
-#: division, no signed zeros. Results change in the last bits only, stay independent of
-#: the thread count (every element is computed by one thread in a fixed order) and
-#: match the reference to 1e-11; no approximate functions and no reassociation.
-FAST = {"contract", "arcp", "nsz"}
-#: Columns of the per-thread scratch rows of the spring pass.
-_U, _T, _INVERSE, _LIVE, _END, _BEND, _TWIST, _OMEGA, _WIDTH = 0, 3, 6, 7, 8, 9, 13, 17, 18
-
-
-@numba.njit(cache=True, inline="always")
-def off_plane(ux, uy, uz, px, py, pz, tx, ty, tz):
-    """(cos, sin) of the angle that turns p into t about the unit axis u, not normalised
-    (p is in effect projected on the plane normal to u)."""
-    cx = py * tz - pz * ty
-    cy = pz * tx - px * tz
-    cz = px * ty - py * tx
-    return px * tx + py * ty + pz * tz, ux * cx + uy * cy + uz * cz
-
-
-@numba.njit(cache=True, parallel=True, fastmath=FAST)
-def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
-                beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
-                live_degree, bend, twist, omega):
-    """Bending and torsion rotations at every beam end, node by node (Eq. 4.15-4.17).
-
-    A node's beams are first copied into small local arrays (direction u, t, 1/b_sum)
-    and their rotations accumulated there, so that the pair loop touches only data in
-    cache; each beam end is written once, by its node.
-    """
-    n_nodes = node_indptr.shape[0] - 1
-    max_degree = 0
-    for node in range(n_nodes):
-        max_degree = max(max_degree, node_indptr[node + 1] - node_indptr[node])
-    # one scratch block per thread instead of allocations per node
-    scratch = np.empty((numba.config.NUMBA_NUM_THREADS, max_degree, _WIDTH))
-    for node in prange(n_nodes):
-        start = node_indptr[node]
-        degree = node_indptr[node + 1] - start
-        work = scratch[numba.get_thread_id()]
-        u = work[:degree, _U:_U + 3]
-        t = work[:degree, _T:_T + 3]
-        inverse_count = work[:degree, _INVERSE]
-        live = work[:degree, _LIVE]
-        ends = work[:degree, _END]
-        q_bend = work[:degree, _BEND:_BEND + 4]
-        q_twist = work[:degree, _TWIST:_TWIST + 4]
-        om = work[:degree, _OMEGA]
-        for k in range(degree):
-            beam = node_beams[start + k]
-            ends[k] = 0.0 if node_a[beam] == node else 1.0
-            live[k] = 1.0 if alive[beam] else 0.0
-            count = live_degree[node_a[beam]] + live_degree[node_b[beam]] - 2
-            inverse_count[k] = 1.0 / count if count > 0 else 0.0
-            for j in range(3):
-                u[k, j] = -direction[beam, j]  # original direction u = -n
-                t[k, j] = other[beam, j]
-            q_bend[k, 0] = 1.0
-            q_twist[k, 0] = 1.0
-            om[k] = 0.0
-            for j in range(1, 4):
-                q_bend[k, j] = 0.0
-                q_twist[k, j] = 0.0
-        s = spring_indptr[node] - 1
-        for kc in range(degree):
-            ucx = u[kc, 0]
-            ucy = u[kc, 1]
-            ucz = u[kc, 2]
-            for kd in range(kc + 1, degree):
-                s += 1
-                if live[kc] == 0.0 or live[kd] == 0.0:
-                    continue
-                udx = u[kd, 0]
-                udy = u[kd, 1]
-                udz = u[kd, 2]
-                crx = ucy * udz - ucz * udy
-                cry = ucz * udx - ucx * udz
-                crz = ucx * udy - ucy * udx
-                dot = ucx * udx + ucy * udy + ucz * udz
-                sin2 = crx * crx + cry * cry + crz * crz
-                side = crx * last_cross[s, 0] + cry * last_cross[s, 1] + crz * last_cross[s, 2]
-                if sin2 > PARALLEL_THRESHOLD:
-                    # keep the normal's orientation continuous through a flip (original:
-                    # the sign flag s of Table 4.4); stored in float32, used in float64
-                    norm = (-1.0 if side < 0.0 else 1.0) / math.sqrt(sin2)
-                    px = crx * norm
-                    py = cry * norm
-                    pz = crz * norm
-                    last_cross[s, 0] = px
-                    last_cross[s, 1] = py
-                    last_cross[s, 2] = pz
-                else:
-                    px = float(last_cross[s, 0])
-                    py = float(last_cross[s, 1])
-                    pz = float(last_cross[s, 2])
-                    norm = 1.0 / math.sqrt(px * px + py * py + pz * pz)
-                    px *= norm
-                    py *= norm
-                    pz *= norm
-                if sin2 > PARALLEL_THRESHOLD:
-                    # signed planar angle about the continuous normal p
-                    delta = angle_from(crx * px + cry * py + crz * pz, dot, angle0[s, 0],
-                                       angle0[s, 1])
-                    ax, ay, az = px, py, pz
-                elif sin2 > 0.0:
-                    # near-parallel pair: the unsigned angle, corrected about the actual
-                    # bending axis n_C x n_D (the original used +-acos about the frozen p,
-                    # which turns with the specimen no more and points anywhere after a
-                    # large rotation)
-                    radius = math.sqrt(sin2)
-                    delta = angle_from(radius, dot, angle0[s, 0], angle0[s, 1])
-                    ax = crx / radius
-                    ay = cry / radius
-                    az = crz / radius
-                else:
-                    delta = 0.0
-                    ax, ay, az = px, py, pz
-                rotation_c = from_axis_angle(ax, ay, az, delta * inverse_count[kc])
-                rotation_d = from_axis_angle(ax, ay, az, -delta * inverse_count[kd])
-                b_c = multiply((q_bend[kc, 0], q_bend[kc, 1], q_bend[kc, 2], q_bend[kc, 3]),
-                               rotation_c)
-                b_d = multiply((q_bend[kd, 0], q_bend[kd, 1], q_bend[kd, 2], q_bend[kd, 3]),
-                               rotation_d)
-                for j in range(4):
-                    q_bend[kc, j] = b_c[j]
-                    q_bend[kd, j] = b_d[j]
-                if not torsion:
-                    continue
-                # node order (Fig. 4.11): the original's "same flow" (id1 != id1 and
-                # id2 != id2) is, for two beams sharing this node, meeting by unlike ends
-                f = -1.0 if ends[kc] != ends[kd] else 1.0
-                cos_c, sin_c = off_plane(ucx, ucy, ucz, px, py, pz, t[kc, 0], t[kc, 1],
-                                         t[kc, 2])
-                cos_d, sin_d = off_plane(udx, udy, udz, px, py, pz, t[kd, 0], t[kd, 1],
-                                         t[kd, 2])
-                # beta_init - beta, from the stored (cos, sin) of beta_init
-                diff_c = -angle_from(sin_c, cos_c, beta0[s, 0], beta0[s, 1])
-                diff_d = -angle_from(sin_d, cos_d, beta0[s, 2], beta0[s, 3])
-                # both differences lie in (-pi, pi]: one correction wraps their sum
-                torsion_c = diff_c + f * diff_d
-                if torsion_c > math.pi:
-                    torsion_c -= 2.0 * math.pi
-                elif torsion_c <= -math.pi:
-                    torsion_c += 2.0 * math.pi
-                torsion_d = wrap_angle(f * torsion_c)
-                if last_delta[s, 0] > SWIRL_JUMP and diff_c < -SWIRL_JUMP:
-                    swirl[s, 0] += 1
-                if last_delta[s, 0] < -SWIRL_JUMP and diff_c > SWIRL_JUMP:
-                    swirl[s, 0] -= 1
-                if last_delta[s, 1] > SWIRL_JUMP and diff_d < -SWIRL_JUMP:
-                    swirl[s, 1] += 1
-                if last_delta[s, 1] < -SWIRL_JUMP and diff_d > SWIRL_JUMP:
-                    swirl[s, 1] -= 1
-                last_delta[s, 0] = diff_c
-                last_delta[s, 1] = diff_d
-                twist_c = (diff_c + 2.0 * math.pi * swirl[s, 0]) * sin2
-                twist_d = (diff_d + 2.0 * math.pi * swirl[s, 1]) * sin2
-                om[kc] += 0.5 * (twist_c + torsion_c) * inverse_count[kc]
-                om[kd] += 0.5 * (twist_d + torsion_d) * inverse_count[kd]
-                t_c = from_axis_angle(udx, udy, udz, (f * twist_c - torsion_d) * inverse_count[kc])
-                t_d = from_axis_angle(ucx, ucy, ucz, (f * twist_d - torsion_c) * inverse_count[kd])
-                r_c = multiply((q_twist[kc, 0], q_twist[kc, 1], q_twist[kc, 2], q_twist[kc, 3]),
-                               t_c)
-                r_d = multiply((q_twist[kd, 0], q_twist[kd, 1], q_twist[kd, 2], q_twist[kd, 3]),
-                               t_d)
-                for j in range(4):
-                    q_twist[kc, j] = r_c[j]
-                    q_twist[kd, j] = r_d[j]
-        for k in range(degree):
-            beam = node_beams[start + k]
-            end = int(ends[k])
-            for j in range(4):
-                bend[beam, end, j] = q_bend[k, j]
-                twist[beam, end, j] = q_twist[k, j]
-            omega[beam, end] = om[k]
+# FAST: the floating-point freedoms of the hot passes (fused multiply-add, reciprocal,
+# no signed zeros), shared with the spring pass
 
 
 @numba.njit(cache=True, inline="always")

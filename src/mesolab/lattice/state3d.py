@@ -27,7 +27,8 @@ import math
 import numba
 import numpy as np
 
-from mesolab.lattice import _kernels3d
+from mesolab.errors import InputError
+from mesolab.lattice import _kernels3d, _springs3d
 
 
 @numba.njit(cache=True)
@@ -87,9 +88,9 @@ def initial_springs(node_indptr, node_beams, direction):
                 last_cross[s, 0] = px
                 last_cross[s, 1] = py
                 last_cross[s, 2] = pz
-                cos_c, sin_c = _kernels3d.off_plane(ucx, ucy, ucz, px, py, pz,
+                cos_c, sin_c = _springs3d.off_plane(ucx, ucy, ucz, px, py, pz,
                                                     other[c, 0], other[c, 1], other[c, 2])
-                cos_d, sin_d = _kernels3d.off_plane(udx, udy, udz, px, py, pz,
+                cos_d, sin_d = _springs3d.off_plane(udx, udy, udz, px, py, pz,
                                                     other[d, 0], other[d, 1], other[d, 2])
                 radius_c = math.sqrt(cos_c * cos_c + sin_c * sin_c)
                 radius_d = math.sqrt(cos_d * cos_d + sin_d * sin_d)
@@ -104,6 +105,10 @@ def initial_springs(node_indptr, node_beams, direction):
 def initialise(state) -> None:
     """Fill the 3D parts of a freshly built :class:`LatticeState`."""
     dtype = state.length.dtype
+    degree = int(np.diff(state.node_indptr).max(initial=0))
+    if degree > _springs3d.MAX_DEGREE:
+        raise InputError(f"a node has {degree} beams; the 3D spring pass handles at most "
+                         f"{_springs3d.MAX_DEGREE} (use a smaller beam search radius)")
     other, indptr, angle0, last_cross, beta0 = initial_springs(
         state.node_indptr, state.node_beams, state.direction.astype(np.float64))
     n_springs = len(angle0)
