@@ -114,3 +114,30 @@ def test_nonlocal_scenario_key_and_validation():
     assert scenario.nonlocal_.length == 0.002
     with pytest.raises(Exception, match="nonlocal.length"):
         parse_scenario({"nonlocal": {"length": -1.0}})
+
+
+def _curve(strain, stress):
+    return {"_curve": np.column_stack((np.arange(len(strain)), strain, stress))}
+
+
+def test_ductility_measure_of_the_verify_report():
+    """verify.ductility: strain where the stress falls for good below half its peak over
+    the strain at peak; NaN when the run stopped before it fell that far."""
+    from mesolab.lattice.verify import ductility
+
+    strain = np.linspace(0.0, 5e-4, 501)
+    # linear softening from 1e-4 (peak 1) to zero at 5e-4: half the peak at 3e-4
+    stress = np.where(strain <= 1e-4, strain / 1e-4, (5e-4 - strain) / 4e-4)
+    assert ductility(_curve(strain, stress)) == pytest.approx(3.0, rel=1e-9)
+    # perfectly brittle: zero one row after the peak (half-way at 1.005e-4)
+    brittle = np.where(strain <= 1e-4, strain / 1e-4, 0.0)
+    assert ductility(_curve(strain, brittle)) == pytest.approx(1.005, rel=1e-9)
+    # a dip below half that recovers (a lattice oscillation) does not end the branch
+    dip = stress.copy()
+    dip[150] = 0.4
+    assert ductility(_curve(strain, dip)) == pytest.approx(3.0, rel=1e-9)
+    # cut short by max_strain at 0.7 of the peak: undetermined, not a number
+    short = np.where(strain <= 1e-4, strain / 1e-4, 1.0 - 0.3 * (strain - 1e-4) / 4e-4)
+    assert np.isnan(ductility(_curve(strain, short)))
+    # the sign of compression does not matter
+    assert ductility(_curve(-strain, -stress)) == pytest.approx(3.0, rel=1e-9)

@@ -87,15 +87,28 @@ def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
     }
 
 
-def ductility(summary: dict) -> float:
-    """Post-peak ductility: strain where the stress has fallen to half its peak over the
-    strain at peak (1: brittle)."""
+def ductility(summary: dict, fraction: float = 0.5) -> float:
+    """Post-peak ductility: the strain at which the stress falls for good below
+    ``fraction`` of its peak, over the strain at peak (1: perfectly brittle).
+
+    "For good" is the last recorded point at or above ``fraction * peak`` (the lattice's
+    stress oscillates as beams break, so a first crossing may be followed by a recovery),
+    the crossing linearly interpolated to the next row. NaN when the stress never falls
+    that far: the run stopped (max_strain, max_steps) before the softening branch did.
+    """
     curve = summary["_curve"]
     strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
     peak = int(np.argmax(stress))
-    after = np.flatnonzero(stress[peak:] < 0.5 * stress[peak])
-    end = peak + after[0] if len(after) else len(stress) - 1
-    return float(strain[end] / strain[peak]) if strain[peak] > 0 else float("nan")
+    if not strain[peak] > 0:
+        return float("nan")
+    level = fraction * stress[peak]
+    last = peak + int(np.flatnonzero(stress[peak:] >= level)[-1])
+    if last == len(stress) - 1:
+        return float("nan")
+    s0, s1 = stress[last], stress[last + 1]
+    t = (s0 - level) / (s0 - s1) if s0 > s1 else 0.0
+    end = strain[last] + t * (strain[last + 1] - strain[last])
+    return float(end / strain[peak])
 
 
 def nonlinearity(summary: dict) -> float:
@@ -174,25 +187,39 @@ def case_size_effect(out: Path, quick: bool) -> dict:
 
 
 def case_nonlocal(out: Path, quick: bool) -> dict:
-    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
-    lengths = (0.0, 1.0 * cell, 2.0 * cell)
+    # Sect. 5.5 (Figs. 5.24-5.25) is one-phase material: p = 0.6, local eps_min = 0.0002
+    # (Table 5.2 row 1), l_c = 0, g, 2g, 3g. In three-phase concrete the average mixes
+    # bond beams (eps_min 0.0005) with stiff aggregate and matrix beams, which lifts the
+    # bond's threshold, spreads the damage and turns the curve into a rising plateau cut
+    # off by max_strain, with no softening branch to measure.
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.002)
+    factors = (0, 1, 2) if quick else (0, 1, 2, 3)
+    lengths = tuple(f * cell for f in factors)
     runs = []
     for lc in lengths:
-        data = concrete(size, cell, 0.4, 1)
+        data = {"specimen": {"dimension": 2, "size": list(size), "cell": cell, "seed": 1},
+                "material": {"k_l": 1.0, "p": 0.6, "eps_min": 0.0002, "young": 20e9},
+                # every 10 steps: the local specimen's drop takes ~200 steps
+                "loading": {"test": "tension", "max_strain": 0.003,
+                            "stop_at_fraction_of_peak": 0.2},
+                "output": {"every": 10, "vtk_every": 0}}
         if lc > 0:
             data["nonlocal"] = {"length": lc}
         runs.append(run_scenario(data, out / f"lc_{lc * 1e3:.1f}mm"))
     strength = [r["peak_stress"] for r in runs]
     strain = [r["strain_at_peak"] for r in runs]
     duct = [ductility(r) for r in runs]
-    rows = [f"l_c = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak {e:.2e}, "
-            f"ductility {d:.2f}" for lc, s, e, d in zip(lengths, strength, strain, duct,
-                                                       strict=True)]
+    rows = [f"l_c = {f} g = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak "
+            f"{e:.2e}, ductility (strain at half the peak after it / strain at peak) "
+            f"{d:.3f}, stop: {r['stop_reason']}"
+            for f, lc, s, e, d, r in zip(factors, lengths, strength, strain, duct, runs,
+                                         strict=True)]
     checks = [("strength grows with l_c (Sect. 5.5)", strength[-1] > strength[0]),
               ("peak strain grows with l_c (Sect. 5.5)", strain[-1] > strain[0]),
               ("ductility grows with l_c (Sect. 5.5)", duct[-1] > duct[0])]
-    return {"title": "Non-local strain (Sect. 4.6, 5.5)",
-            "thesis": "strength, peak strain and ductility grow with l_c",
+    return {"title": "Non-local strain, one-phase material (Sect. 4.6, 5.5)",
+            "thesis": "strength, peak strain and ductility grow with l_c (10 x 10 cm, "
+                      "p = 0.6, local eps_min = 0.0002, l_c = 0, g, 2g, 3g)",
             "rows": rows, "checks": checks,
             "plot": [(f"l_c {lc * 1e3:.1f} mm", r) for lc, r in zip(lengths, runs,
                                                                     strict=True)]}
@@ -212,7 +239,9 @@ def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
 
 def case_bending(out: Path, quick: bool) -> dict:
     cell = 0.004 if quick else 0.002
-    depths = (0.04, 0.08) if quick else (0.08, 0.16)
+    # D = 40 mm at g = 4 mm is 10 cells deep with a one-cell notch: no peak by D/250,
+    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (3 min)
+    depths = (0.08, 0.16)
     d_range = (0.004, 0.008) if quick else (0.002, 0.008)
     runs = [run_scenario(bending(d, cell, d_range=d_range), out / f"D{d * 1e3:.0f}mm")
             for d in depths]
@@ -229,7 +258,10 @@ def case_bending(out: Path, quick: bool) -> dict:
         first = broken[: max(3, len(broken) // 10)]
         from_notch = bool(np.all(np.abs(first[:, 2] - r["scenario"]["specimen"]["size"][0]
                                         / 2) < 0.25 * d))
-        rows.append(f"D = {d * 1e3:.0f} mm: peak force {r['peak_force'] / 1e3:.2f} kN at "
+        span = 3 * d  # bending(): the default span
+        nominal = 1.5 * r["peak_force"] * span / (0.04 * d**2)
+        rows.append(f"D = {d * 1e3:.0f} mm: peak force {r['peak_force'] / 1e3:.2f} kN "
+                    f"(sigma_N = 1.5 F S / (b D^2) = {nominal / 1e6:.1f} MPa) at "
                     f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm; post-peak "
                     f"deflection to 70 % of peak / deflection at peak {drop:.2f}; first "
                     f"broken beams at the notch: {from_notch}")
