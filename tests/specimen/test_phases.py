@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from mesolab.errors import InputError
-from mesolab.lattice.material import AGGREGATE, BOND, MATRIX, material_table
+from mesolab.lattice.material import AGGREGATE, BOND, MATRIX, TABLE_COLUMNS, material_table
 from mesolab.specimen.aggregates import generate_aggregates
 from mesolab.specimen.phases import aggregate_of_nodes, assign_phases, phase_counts
 from mesolab.specimen.presets import PRESET_NAMES, get_preset
@@ -71,7 +71,7 @@ def test_presets_values_from_tables():
     assert "bond" not in get_preset("two-phase").phases
     for name in PRESET_NAMES:
         table = material_table(get_preset(name).materials_by_id())
-        assert table.shape == (3, 7)
+        assert table.shape == (3, len(TABLE_COLUMNS))
     table = material_table(three.materials_by_id())
     assert table[MATRIX, 0] == 0.1 and table[AGGREGATE, 0] == 0.3 and table[BOND, 0] == 0.07
     with pytest.raises(InputError, match="preset"):

@@ -26,7 +26,7 @@ from numba import prange
 from mesolab.lattice._kernels_nonlocal import nonlocal_strain
 
 # Columns of the material table (see mesolab.lattice.material.TABLE_COLUMNS).
-K_L, K_B_TENSION, K_B_COMPRESSION, K_T, EPS_MIN, EPS_MAX, YOUNG = range(7)
+K_L, K_B_TENSION, K_B_COMPRESSION, K_T, EPS_MIN, EPS_MAX, YOUNG, TAU_MAX, CHI_MAX = range(9)
 # Boundary group modes.
 ALONG_AXIS, FULL_VECTOR, ROTATION = 0, 1, 2
 #: ``criterion`` of beam_pass for the local fracture rule (no non-local strain)
@@ -86,6 +86,35 @@ def removal_strain(criterion, i, strain):
 def exceeds_limits(table, phase, strain):
     """Eq. 4.12 and Table 4.6: above eps_min in tension or below -eps_max."""
     return strain > table[phase, EPS_MIN] or strain < -table[phase, EPS_MAX]
+
+
+@numba.njit(cache=True, inline="always")
+def has_angle_limits(table, phase):
+    """Whether the phase sets tau_max or chi_max (Table 4.6)."""
+    return table[phase, TAU_MAX] < math.inf or table[phase, CHI_MAX] < math.inf
+
+
+@numba.njit(cache=True, inline="always")
+def end_angle_scale(live_degree, node_a, node_b, i):
+    """Factors that turn the bending corrections of beam ``i``'s ends into the ends'
+    angles alpha_A, alpha_B of Eq. 4.22-4.23.
+
+    An end's correction sums its springs' angle changes divided by the beam's neighbour
+    count n_A + n_B - 2 (Eq. 4.9); alpha is their mean over that end's own springs,
+    the angle by which the end would return to its initial angles with its neighbours.
+    """
+    count = live_degree[node_a[i]] + live_degree[node_b[i]] - 2
+    own_a = live_degree[node_a[i]] - 1
+    own_b = live_degree[node_b[i]] - 1
+    return (count / own_a if own_a > 0 else 0.0), (count / own_b if own_b > 0 else 0.0)
+
+
+@numba.njit(cache=True, inline="always")
+def exceeds_angles(table, phase, alpha_a, alpha_b):
+    """Table 4.6: shearing |tau| = |(alpha_A + alpha_B) / 2| above tau_max (Eq. 4.22) or
+    bending |chi| = |(alpha_A - alpha_B) / 2| above chi_max (Eq. 4.23); alpha in rad."""
+    return (abs(0.5 * (alpha_a + alpha_b)) > table[phase, TAU_MAX]
+            or abs(0.5 * (alpha_a - alpha_b)) > table[phase, CHI_MAX])
 
 
 @numba.njit(cache=True, inline="always")
@@ -149,7 +178,12 @@ def beam_pass(step, fracture, node_a, node_b, initial_length, length, direction,
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        if fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain)):
+        broken = fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain))
+        if fracture and not broken and has_angle_limits(table, m):
+            scale_a, scale_b = end_angle_scale(live_degree, node_a, node_b, i)
+            broken = exceeds_angles(table, m, bend_end[i, 0] * scale_a,
+                                    bend_end[i, 1] * scale_b)
+        if broken:
             alive[i] = False
             broken_step[i] = step
             continue

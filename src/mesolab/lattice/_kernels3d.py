@@ -37,12 +37,16 @@ from numba import prange
 from mesolab.geometry.quaternion import from_axis_angle, multiply, normalise, rotate
 from mesolab.lattice._kernels2d import (
     ALONG_AXIS,
+    CHI_MAX,
     FULL_VECTOR,
     K_L,
     K_T,
     LOCAL,
+    TAU_MAX,
     bending_stiffness,
+    end_angle_scale,
     exceeds_limits,
+    has_angle_limits,
     local_strain_pass,
     removal_strain,
 )
@@ -61,6 +65,32 @@ def _end_rotation(per_end, i, vx, vy, vz):
     return rotate(normalise(q), vx, vy, vz)
 
 
+@numba.njit(cache=True, inline="always")
+def _rotation_vector(per_end, i, end, scale):
+    """``scale`` times the rotation vector (axis times angle, rad) of an end's bending
+    quaternion, taking the shorter of q and -q."""
+    w = per_end[i, end, 0]
+    x = per_end[i, end, 1]
+    y = per_end[i, end, 2]
+    z = per_end[i, end, 3]
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    sine = math.sqrt(x * x + y * y + z * z)
+    factor = scale * (2.0 * math.atan2(sine, w) / sine if sine > 1e-300 else 2.0)
+    return x * factor, y * factor, z * factor
+
+
+@numba.njit(cache=True, inline="always")
+def _exceeds_angles(table, phase, bend, i, scale_a, scale_b):
+    """Table 4.6 in 3D: |(alpha_A + alpha_B) / 2| > tau_max or |(alpha_A - alpha_B) / 2|
+    > chi_max (Eq. 4.22-4.23), alpha the ends' bending rotation vectors."""
+    ax, ay, az = _rotation_vector(bend, i, 0, scale_a)
+    bx, by, bz = _rotation_vector(bend, i, 1, scale_b)
+    shear = 0.5 * math.sqrt((ax + bx) ** 2 + (ay + by) ** 2 + (az + bz) ** 2)
+    flex = 0.5 * math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
+    return shear > table[phase, TAU_MAX] or flex > table[phase, CHI_MAX]
+
+
 @numba.njit(cache=True, parallel=True, fastmath=FAST)
 def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, direction,
               alive, phase, table, live_degree, bend, twist, omega, align, weight,
@@ -77,7 +107,11 @@ def beam_pass(step, fracture, torsion, node_a, node_b, initial_length, length, d
         d = length[i]
         strain = (d - d0) / d0
         m = phase[i]
-        if fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain)):
+        broken = fracture and exceeds_limits(table, m, removal_strain(criterion, i, strain))
+        if fracture and not broken and has_angle_limits(table, m):
+            scale_a, scale_b = end_angle_scale(live_degree, node_a, node_b, i)
+            broken = _exceeds_angles(table, m, bend, i, scale_a, scale_b)
+        if broken:
             alive[i] = False
             broken_step[i] = step
             omega_total[i] = 0.0

@@ -39,7 +39,11 @@ class Material(Strict):
     young : float
         Young's modulus E of the phase, Pa (Eq. 4.24).
     tau_max, chi_max : float or None
-        Critical shearing and bending angles, rad (Eq. 4.22-4.23, Table 4.6).
+        Critical shearing and bending angles, rad (Eq. 4.22-4.23, Table 4.6): a beam
+        is removed when |(alpha_A + alpha_B) / 2| > tau_max or
+        |(alpha_A - alpha_B) / 2| > chi_max, alpha at an end being the mean angular
+        deviation of the beam from its initial angles to the other beams at that node
+        (in 3D a rotation vector; see ``_kernels2d.end_angle_scale``).
     """
 
     k_l: float = Field(1.0, gt=0)
@@ -67,18 +71,24 @@ class Material(Strict):
 
 #: Columns of the per-phase parameter table handed to the kernels.
 TABLE_COLUMNS = ("k_l", "k_b_tension", "k_b_compression", "k_t", "eps_min", "eps_max",
-                 "young")
+                 "young", "tau_max", "chi_max")
 
 
 def material_table(materials: list[Material]) -> np.ndarray:
-    """Pack phases into the float64 table the kernels read, shape (n_phases, 7).
+    """Pack phases into the float64 table the kernels read, shape (n_phases, 9).
 
-    ``eps_max`` is +inf when not set; ``k_b_compression`` equals the tension value when
-    ``p_compression`` is not set (then the transition of Fig. 5.13 is flat).
+    ``eps_max``, ``tau_max`` and ``chi_max`` are +inf when not set; ``k_b_compression``
+    equals the tension value when ``p_compression`` is not set (then the transition of
+    Fig. 5.13 is flat).
     """
     table = np.empty((len(materials), len(TABLE_COLUMNS)), dtype=np.float64)
     for row, m in enumerate(materials):
         kb_c = m.k_b if m.p_compression is None else m.p_compression * m.k_l
-        table[row] = (m.k_l, m.k_b, kb_c, m.k_t, m.eps_min,
-                      np.inf if m.eps_max is None else m.eps_max, m.young)
+        table[row] = (m.k_l, m.k_b, kb_c, m.k_t, m.eps_min, _limit(m.eps_max), m.young,
+                      _limit(m.tau_max), _limit(m.chi_max))
     return table
+
+
+def _limit(value: float | None) -> float:
+    """An optional fracture limit: +inf (never reached) when not set."""
+    return np.inf if value is None else value
