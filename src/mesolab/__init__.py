@@ -12,3 +12,6 @@ silo      Cellular automata for granular flow in silos (App. A).
 """
 
 __version__ = "0.1.0"
+
+# before any kernel module: Numba's cache folder is keyed on the package source
+from mesolab import _numba_cache  # noqa: E402, F401
