@@ -36,6 +36,24 @@ class Interrupted(KeyboardInterrupt):
     """Raised at a consistent point after SIGINT/SIGTERM, once the checkpoint is saved."""
 
 
+def save_if_due(guard, loop: dict, started: float, save) -> float:
+    """Save a checkpoint when ``guard`` asks for one (its period elapsed, or a signal).
+
+    The wall time since ``started`` is added to ``loop["wall"]`` first, so the saved
+    records hold it; returns the new start of the wall-time count. After saving on a
+    signal, raises :class:`Interrupted`.
+    """
+    if guard.requested is None and not guard.due():
+        return started
+    saving = time.perf_counter()
+    loop["wall"] += saving - started
+    save()
+    guard.saved(saving)
+    if guard.requested is not None:
+        raise Interrupted()
+    return saving
+
+
 def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
     """Check the result folder before anything is written to it (lattice-runner rules).
 

@@ -129,14 +129,7 @@ def run_gas(setup: GasSetup, scenario, out: Path, progress: bool, resume: bool =
 
     def checkpoint_if_due(guard):
         nonlocal started
-        if guard.requested is not None or guard.due():
-            saving = time.perf_counter()
-            loop["wall"] += saving - started
-            started = saving
-            save()
-            guard.saved(saving)
-            if guard.requested is not None:
-                raise checkpoint.Interrupted()
+        started = checkpoint.save_if_due(guard, loop, started, save)
 
     bar = tqdm(total=total, initial=loop["done"], disable=not progress, unit="step",
                file=sys.stderr)

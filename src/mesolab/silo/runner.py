@@ -164,14 +164,7 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
                 if run.until_empty and (automaton.in_silo == 0 or (discharged.sum() == 0
                                                                     and automaton._count == 0)):
                     break
-                if guard.requested is not None or guard.due():
-                    saving = time.perf_counter()
-                    loop["wall"] += saving - started
-                    started = saving
-                    save()
-                    guard.saved(saving)
-                    if guard.requested is not None:
-                        raise checkpoint.Interrupted()
+                started = checkpoint.save_if_due(guard, loop, started, save)
         finally:
             bar.close()
     wall = loop["wall"] + time.perf_counter() - started
