@@ -116,6 +116,17 @@ def _small_half(half):
 
 
 @numba.njit(cache=True, inline="always")
+def _store_small_rotation(work, row, j, half, ax, ay, az):
+    """Store the rotation by ``2 half`` (small) about the unit axis a as pair ``j``'s
+    quaternion in rows ``row`` to ``row + 3`` (Taylor series, as ``from_axis_angle``)."""
+    cos_half, sin_half = _small_half(half)
+    work[_p(row, j)] = cos_half
+    work[_p(row + 1, j)] = ax * sin_half
+    work[_p(row + 2, j)] = ay * sin_half
+    work[_p(row + 3, j)] = az * sin_half
+
+
+@numba.njit(cache=True, inline="always")
 def _store_quaternion(work, row, j, q):
     for r in range(4):
         work[_p(row + r, j)] = q[r]
@@ -367,16 +378,8 @@ def _fast_bending(work, n_pairs, last_cross, angle0):
                 and abs(half_d) < SMALL_HALF_ANGLE)
         path = work[_p(_PATH, j)]
         live = path != _DEAD
-        cos_c, sin_c = _small_half(half_c if live else 0.0)
-        cos_d, sin_d = _small_half(half_d if live else 0.0)
-        work[_p(_RC, j)] = cos_c
-        work[_p(_RC + 1, j)] = px * sin_c
-        work[_p(_RC + 2, j)] = py * sin_c
-        work[_p(_RC + 3, j)] = pz * sin_c
-        work[_p(_RD, j)] = cos_d
-        work[_p(_RD + 1, j)] = px * sin_d
-        work[_p(_RD + 2, j)] = py * sin_d
-        work[_p(_RD + 3, j)] = pz * sin_d
+        _store_small_rotation(work, _RC, j, half_c if live else 0.0, px, py, pz)
+        _store_small_rotation(work, _RD, j, half_d if live else 0.0, px, py, pz)
         work[_p(_PX, j)] = px
         work[_p(_PY, j)] = py
         work[_p(_PZ, j)] = pz
@@ -429,16 +432,8 @@ def _fast_torsion(work, n_pairs, beta0):
         work[_p(_OD, j)] = 0.5 * (twist_d + torsion_d) * inverse_d if live else 0.0
         work[_p(_DIFF_C, j)] = diff_c
         work[_p(_DIFF_D, j)] = diff_d
-        cos_c, sin_c = _small_half(half_c if live else 0.0)
-        cos_d, sin_d = _small_half(half_d if live else 0.0)
-        work[_p(_TC, j)] = cos_c
-        work[_p(_TC + 1, j)] = udx * sin_c
-        work[_p(_TC + 2, j)] = udy * sin_c
-        work[_p(_TC + 3, j)] = udz * sin_c
-        work[_p(_TD, j)] = cos_d
-        work[_p(_TD + 1, j)] = ucx * sin_d
-        work[_p(_TD + 2, j)] = ucy * sin_d
-        work[_p(_TD + 3, j)] = ucz * sin_d
+        _store_small_rotation(work, _TC, j, half_c if live else 0.0, udx, udy, udz)
+        _store_small_rotation(work, _TD, j, half_d if live else 0.0, ucx, ucy, ucz)
         work[_p(_PATH, j)] = path if (fast or not live) else _EXACT_PATH
 
 
