@@ -14,8 +14,14 @@ def test_cache_folder_is_named_after_the_source_hash():
         assert _numba_cache.CACHE_DIR is None
         return
     assert _numba_cache.CACHE_DIR is not None
-    assert _numba_cache.CACHE_DIR.name == f"numba-{_numba_cache.source_hash()}"
+    assert _numba_cache.CACHE_DIR.name == f"numba-{_numba_cache.SOURCE_HASH}"
     assert numba.config.CACHE_DIR == str(_numba_cache.CACHE_DIR)
+    # a fresh process agrees with the hash of the sources as they are now
+    code = ("from mesolab import _numba_cache as c; "
+            "print(c.CACHE_DIR.name == 'numba-' + c.source_hash())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "True"
 
 
 def test_hash_changes_with_any_source_file(tmp_path, monkeypatch):

@@ -45,7 +45,7 @@ def configure() -> Path | None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "mesolab"
-    folder = base / f"numba-{source_hash()}"
+    folder = base / f"numba-{SOURCE_HASH}"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / ".writable"
@@ -65,4 +65,6 @@ def configure() -> Path | None:
     return folder
 
 
+#: The source hash at import (the cache folder's name).
+SOURCE_HASH = source_hash()
 CACHE_DIR = configure()
