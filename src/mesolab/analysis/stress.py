@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mesolab.errors import InputError
 from mesolab.loading.setups import Setup
 
 
@@ -166,3 +167,112 @@ class StressCalibration:
         self.projected = list(data["projected"])
         self.frozen = bool(data["frozen"])
         self.factor = float(data["factor"])
+
+
+def thesis_section_stress(strain: np.ndarray, direction: np.ndarray, k_l: np.ndarray,
+                          young: np.ndarray, normal: np.ndarray,
+                          alive: np.ndarray | None = None, per_beam: bool = False) -> float:
+    """Eq. 4.24 taken literally: the section force per unit section area, Pa.
+
+    The thesis writes F = A sum_i eps_i (n_i . n_A) k_l,i E_i over the beams that cross
+    the section A, so F / A is the plain sum
+
+        sigma_4.24 = sum_i eps_i |n_i . n_A| k_l,i E_i                           (Pa)
+
+    with k_l dimensionless and E in Pa. The absolute value is the original code's
+    (``StrainRecorder``/``BeamRecorder`` of the 2007 implementation sum
+    ``strain * |direction[1]| * longitudinalStiffness``; a beam's direction sign is
+    arbitrary). Unlike the calibrated stress of this module, this sum grows with the
+    number of beams crossing the section (the thesis's Fig. 4.34: "a more dense mesh
+    can carry a higher load"), so it is a mesh-dependent quantity; ``per_beam=True``
+    divides it by that number (the mean per crossing beam, the normalisation that makes
+    curves of different meshes comparable, Sect. 4.9.3). It is provided to compare
+    with the thesis's MPa values, not as mesolab's stress.
+
+    Parameters
+    ----------
+    strain : (n,) array_like
+        Strain (d - d_init) / d_init of each crossing beam, dimensionless.
+    direction : (n, dim) array_like
+        Unit direction n_i of each beam.
+    k_l : (n,) array_like
+        Longitudinal stiffness parameter of each beam (Tables 5.3-5.6), dimensionless.
+    young : (n,) array_like
+        Young's modulus E_i of each beam's phase, Pa.
+    normal : (dim,) array_like
+        Unit normal n_A of the section.
+    alive : (n,) array_like of bool, optional
+        Live beams; a removed beam contributes zero but still counts in ``per_beam``
+        (it crossed the section initially, as in :class:`SpecimenGauge`).
+    per_beam : bool
+        Divide by the number of crossing beams.
+
+    Returns
+    -------
+    float
+        sigma_4.24 in Pa (NaN for an empty section with ``per_beam``).
+    """
+    strain = np.asarray(strain, dtype=np.float64)
+    direction = np.asarray(direction, dtype=np.float64)
+    k_l = np.asarray(k_l, dtype=np.float64)
+    young = np.asarray(young, dtype=np.float64)
+    normal = np.asarray(normal, dtype=np.float64)
+    n = strain.shape[0] if strain.ndim == 1 else -1
+    if n < 0 or k_l.shape != (n,) or young.shape != (n,):
+        raise InputError(f"strain, k_l and young must be 1-D arrays of one length "
+                         f"(got shapes {strain.shape}, {k_l.shape}, {young.shape})")
+    if normal.ndim != 1 or direction.shape != (n, normal.shape[0]):
+        raise InputError(f"direction must have shape (n, dim) matching normal (dim,) "
+                         f"(got {direction.shape} and {normal.shape})")
+    if not abs(float(np.linalg.norm(normal)) - 1.0) < 1e-9:
+        raise InputError(f"normal must be a unit vector (got norm "
+                         f"{float(np.linalg.norm(normal))!r})")
+    if alive is not None:
+        alive = np.asarray(alive, dtype=bool)
+        if alive.shape != (n,):
+            raise InputError(f"alive must have shape ({n},) (got {alive.shape})")
+        strain = np.where(alive, strain, 0.0)
+    total = float(np.sum(strain * np.abs(direction @ normal) * k_l * young))
+    if per_beam:
+        return total / n if n else float("nan")
+    return total
+
+
+def thesis_stress_from_calibrated(stress: np.ndarray | float, factor: float,
+                                  k_l_sum: float, count: int | None = None
+                                  ) -> np.ndarray | float:
+    """Eq. 4.24 literal stress (:func:`thesis_section_stress`) from mesolab's stress.
+
+    The calibrated stress of this module is ``sigma = raw / lambda`` with
+    ``raw = sum_i k_l,i E_i eps_i |n_i . n_A| / sum_i k_l,i`` over the same crossing
+    beams, so the literal sum is exactly ``sigma * lambda * sum_i k_l,i`` (and, per
+    crossing beam, that over their number). Exact for every recorded row, because both
+    are linear in the beam strains of one fixed section.
+
+    Parameters
+    ----------
+    stress : float or ndarray
+        mesolab's calibrated normal stress, Pa.
+    factor : float
+        The calibration factor lambda (``summary.json``: ``stress_scale_lambda``).
+    k_l_sum : float
+        Sum of k_l over the beams that crossed the section initially
+        (``SpecimenGauge.k_sum``).
+    count : int, optional
+        Number of those beams; when given, the result is per crossing beam.
+
+    Returns
+    -------
+    float or ndarray
+        The literal Eq. 4.24 stress, Pa.
+    """
+    if not (np.isfinite(factor) and factor > 0):
+        raise InputError(f"factor (lambda) must be finite and > 0 (got {factor!r})")
+    if not (np.isfinite(k_l_sum) and k_l_sum > 0):
+        raise InputError(f"k_l_sum must be finite and > 0 (got {k_l_sum!r})")
+    if count is not None and not count > 0:
+        raise InputError(f"count must be a positive number of beams (got {count!r})")
+    literal = np.asarray(stress, dtype=np.float64) * factor * k_l_sum
+    if count is not None:
+        literal = literal / count
+    return float(literal) if literal.ndim == 0 else literal
