@@ -141,3 +141,57 @@ def test_ductility_measure_of_the_verify_report():
     assert np.isnan(ductility(_curve(strain, short)))
     # the sign of compression does not matter
     assert ductility(_curve(-strain, -stress)) == pytest.approx(3.0, rel=1e-9)
+
+
+def _crack_snapshot(folder, points, cell):
+    """A last snapshot whose broken beams are short segments centred at ``points``,
+    plus one live beam (crack_spread reads only the snapshot)."""
+    from mesolab.record.vtk import write_snapshot
+
+    points = np.asarray(points, float)
+    half = np.array([0.25 * cell, 0.0])
+    position = np.vstack((points - half, points + half, [[0.0, 0.0], [cell, 0.0]]))
+    k = len(points)
+    node_a = np.concatenate((np.arange(k), [2 * k]))
+    node_b = np.concatenate((np.arange(k, 2 * k), [2 * k + 1]))
+    alive = np.zeros(k + 1, bool)
+    alive[-1] = True
+    write_snapshot(folder / "lattice_000100.vtu", position, position, node_a, node_b,
+                   np.zeros(k + 1), np.zeros(k + 1, int), alive)
+
+
+def _tip_crack(side, notch, cell, slope):
+    """Two cracks from the notch tips, offset slope x distance in the shear sense (the
+    left one down, the right one up), centres half a cell apart, with a zigzag."""
+    s = np.arange(0.5 * cell, 0.4 * side, 0.5 * cell)
+    zig = 0.2 * cell * (-1.0) ** np.arange(len(s))
+    left = np.column_stack((notch + s, side / 2 - slope * s + zig))
+    right = np.column_stack((side - notch - s, side / 2 + slope * s + zig))
+    return np.vstack((left, right))
+
+
+def test_crack_spread_measures_the_inclination_of_the_cracks_from_the_notch_tips(tmp_path):
+    """verify.crack_spread: 0 deg for cracks along the notch line, atan(slope) for
+    cracks inclined in the shear sense; scattered damage away from the tips is left
+    out of the macro-cracks (it only moves the former all-beams RMS)."""
+    from mesolab.lattice.verify import crack_spread
+
+    side, notch, cell = 0.1, 0.0125, 0.0025
+    for slope in (0.0, 0.5):
+        folder = tmp_path / f"slope{slope}"
+        folder.mkdir()
+        cracks = _tip_crack(side, notch, cell, slope)
+        debris = np.array([[0.004, 0.001], [0.02, 0.002], [0.09, 0.095]])
+        _crack_snapshot(folder, np.vstack((cracks, debris)), cell)
+        m = crack_spread(folder, side, notch, cell)
+        expected = np.degrees(np.arctan(slope))
+        assert m["angle_left"] == pytest.approx(expected, abs=1.0)
+        assert m["angle_right"] == pytest.approx(expected, abs=1.0)
+        assert m["macro"] == len(cracks)
+        assert m["broken"] == len(cracks) + len(debris)
+    # the same cracks mirrored (inclined against the shear sense): negative angles
+    folder = tmp_path / "mirrored"
+    folder.mkdir()
+    _crack_snapshot(folder, _tip_crack(side, notch, cell, -0.5), cell)
+    assert crack_spread(folder, side, notch, cell)["angle"] == pytest.approx(
+        -np.degrees(np.arctan(0.5)), abs=1.0)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import json
 
 import pytest
 
@@ -11,22 +11,21 @@ from mesolab.lattice import verify
 pytestmark = pytest.mark.validation
 
 
-@pytest.mark.xfail(strict=True, reason="not reproduced yet: at this reduced size the "
-                   "p = 0.001 crack departs more from the notch line (RMS 0.156 of the "
-                   "side) than the p = 0.6 one (0.086)")
 def test_nooru_mohamed_4c_crack_shape_depends_on_p(tmp_path):
-    """Fig. 5.11: p = 0.6 (eps_min 0.002) gives a crack that departs from the notch
-    line; p = 0.001 (rods) a horizontal one. Measured: RMS offset of broken beams.
-    The force-controlled shear holds its target in both runs (asserted), but the crack
-    shapes come out the other way round; kept as a strict expected failure until the
-    Nooru-Mohamed setup (notch width, boundary rigidity, mesh size) is revisited."""
-    spread = {}
+    """Fig. 5.11: p = 0.6 (eps_min 0.002) gives cracks that leave the notch line in the
+    sense the shear opens them; p = 0.001 (rods) cracks along it. Measured on a 100 mm
+    prism at g = 2.5 mm: the inclination of the macro-cracks from the notch tips
+    (verify.crack_spread), the shear held at a fraction of each lattice's own
+    first-failure shear (4c holds F_s,max; the thesis's 27.38 kN scaled by size was
+    0.1-0.2 of the model's capacity and gave cracks along the notch line for both p)."""
+    result = verify.case_nooru_mohamed(tmp_path, quick=True)
     for p in (0.6, 0.001):
-        summary = verify.run_scenario(verify.nooru_mohamed(0.05, 0.0025, p, 0.002),
-                                      tmp_path / f"p{p}")
+        summary = json.loads((tmp_path / f"p{p}" / "summary.json").read_text())
         assert summary["control_phase"] == "hold"
-        spread[p], _ = verify.crack_spread(Path(summary["_out"]), 0.05)
-    assert spread[0.6] > spread[0.001]
+        assert summary["shear_force_held_mean"] == pytest.approx(
+            summary["shear_force_target"], rel=0.05)
+    assert dict(result["checks"])[
+        "p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11)"]
 
 
 def test_nonlocal_length_raises_strength_and_peak_strain(tmp_path):

@@ -8,12 +8,17 @@ D = 10 g, tests/lattice/test_bending_elastic.py). The load is the top-face nodes
 1.5 g of mid-span, moved down by one increment per step (displacement control, smooth:
 only the vertical imposed), like a narrow loading platen.
 
-Nooru-Mohamed (Fig. 5.9, after [111]): the bottom face is glued (held fully); the top
-face is pulled up (displacement control, horizontal free) once the shear force has been
-reached; the shear force is applied to the left face above the notch (pushed in +x,
-displacement increment set by the force controller, mesolab.loading.control) and
-reacted by the right face below the notch (held in x). Nodes on two faces belong to the
-top or bottom group.
+Nooru-Mohamed (Fig. 5.9, after [111]): the bottom face is held vertically (horizontal
+free); the top face is held vertically during the shear phase and pulled up
+(displacement control, horizontal free) once the shear force has been reached; the
+shear force is applied to the left face above the notch (pushed in +x, displacement
+increment set by the force controller, mesolab.loading.control) and reacted by the
+right face below the notch (held in x) alone, so that it crosses the ligament between
+the notches. A fully held bottom took part of the shear reaction at its left corner,
+where the free left face meets the held bottom: at 100 mm, p = 0.001, 0.6 of the
+first-failure shear, 67 of the 70 broken beams lay within 10 mm of the bottom, and the
+shear-only capacity was set by that corner (64.6 kN at p = 0.6; 113 kN with the bottom
+free horizontally). Nodes on two faces belong to the top or bottom group.
 """
 
 from __future__ import annotations
@@ -115,7 +120,8 @@ def nooru_mohamed_setup(position: np.ndarray, size, increment: float, cell: floa
     up = np.eye(dimension)[1]
     across = np.eye(dimension)[0]
     boundary = Boundary.empty(len(position), dimension)
-    boundary.add_group(bottom, FULL_VECTOR, vector=np.zeros(dimension))
+    # bottom: vertical only, so the shear is reacted by the lower-right face (see above)
+    boundary.add_group(bottom, ALONG_AXIS, vector=np.zeros(dimension), axis=up)
     tension_group = boundary.add_group(top, ALONG_AXIS, vector=np.zeros(dimension), axis=up)
     shear_group = boundary.add_group(shear, ALONG_AXIS, vector=np.zeros(dimension),
                                      axis=across)
