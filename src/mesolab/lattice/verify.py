@@ -111,10 +111,39 @@ def ductility(summary: dict, fraction: float = 0.5) -> float:
     return float(end / strain[peak])
 
 
-def nonlinearity(summary: dict) -> float:
-    """Pre-peak non-linearity: 1 - (peak stress / (E * strain at peak))."""
-    e = summary["young_modulus"]
-    return float(1.0 - summary["peak_stress"] / (e * summary["strain_at_peak"]))
+def nonlinearity(summary: dict, detail: bool = False):
+    """Pre-peak non-linearity of the specimen's own curve (Sect. 5.3): 1 - secant / E0.
+
+    The thesis names no measure; it reads the curvature of the part of its
+    stress-strain curves before the peak (Figs. 5.17-5.20) and ties it to the bond
+    beams that break before the peak ("this micro-cracking is responsible for the
+    non-linear behavior in the pre-peak part"; at high density "the pre-peak
+    non-linearity does not appear"). Here::
+
+        nonlinearity = 1 - sigma_peak / (E0 eps_peak)
+
+    the secant to the peak over E0, the specimen's *own* initial tangent
+    (``young_modulus``: the slope of its curve in the stress calibration's elastic
+    window, intercept ~0; not the nominal E of the phases). 0 for a curve linear up to
+    its peak. It is measured at the global maximum, as the thesis's "peak": on a coarse
+    specimen the stress may drop at a first macro-crack and climb again past that first
+    top (low density: diffuse de-bonding keeps the matrix loaded), and that whole part
+    is pre-peak. Where two maxima nearly tie (5 x 5 cm, g = 2 mm, 50 %, seed 1: 7.82 MPa
+    at 3.4e-4 and 7.88 MPa at 6.8e-4) the value jumps (0.01 or 0.50); see the mean over
+    seeds in :func:`case_tension_density`.
+
+    With ``detail`` a dict: ``nonlinearity`` and ``broken_before`` (beams removed up to
+    the peak: the pre-peak micro-cracking itself).
+    """
+    e0 = summary["young_modulus"]
+    eps = summary["strain_at_peak"]
+    value = (float(1.0 - summary["peak_stress"] / (e0 * eps))
+             if eps > 0 and e0 > 0 else float("nan"))
+    if not detail:
+        return value
+    curve = summary["_curve"]
+    peak = int(np.argmax(np.abs(curve[:, 2])))
+    return {"nonlinearity": value, "broken_before": int(curve[peak, 4])}
 
 
 def bond_share(summary: dict) -> float:
@@ -125,30 +154,80 @@ def bond_share(summary: dict) -> float:
 
 # -- the cases ---------------------------------------------------------------------------
 def case_tension_density(out: Path, quick: bool) -> dict:
-    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
-    fractions = (0.3, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
-    runs = [run_scenario(concrete(size, cell, f, 1), out / f"fraction_{f}")
-            for f in fractions]
-    strength = [r["peak_stress"] for r in runs]
-    nonlin = [nonlinearity(r) for r in runs]
-    strain = [r["strain_at_peak"] for r in runs]
-    bond = [bond_share(r) for r in runs]
-    rows = [(f"fraction {f}: peak stress {s / 1e6:.2f} MPa, strain at peak {e:.2e}, "
-             f"pre-peak non-linearity {n:.2f}, bond share of broken {b:.2f}")
-            for f, s, e, n, b in zip(fractions, strength, strain, nonlin, bond, strict=True)]
+    from mesolab.analysis.stress import thesis_stress_from_calibrated
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    # The thesis: 200 x 200 mm, g = 1 mm, 25 % and 50 %, five runs each. Quick: 5 x 5 cm,
+    # g = 2 mm, three seeds (one coarse run is dominated by where its few cracks fall);
+    # full: 10 x 10 cm, g = 1 mm (~3 min a run on one core), two seeds.
+    size, cell, seeds = ((0.05, 0.05), 0.002, (1, 2, 3)) if quick else ((0.1, 0.1), 0.001, (1, 2))
+    fractions = (0.25, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
+
+    def literal(data: dict, summary: dict) -> tuple[float, float, int]:
+        # Eq. 4.24 as printed (F/A = sum k_l E eps |n.n_A| over the crossing beams) and
+        # per crossing beam, at the peak; the section is rebuilt from the same scenario
+        # (deterministic) because the run keeps its gauge to itself.
+        scenario = parse_scenario(data)
+        specimen, materials, phase = materials_and_phases(scenario)
+        gauge = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                           specimen=specimen).gauge
+        factor, count = summary["stress_scale_lambda"], len(gauge.section)
+        total = thesis_stress_from_calibrated(summary["peak_stress"], factor, gauge.k_sum)
+        return total, total / count, count
+
+    table = []
+    runs = {}
+    for f in fractions:
+        for seed in seeds:
+            data = concrete(size, cell, f, seed)
+            r = run_scenario(data, out / f"fraction_{f}" / f"seed_{seed}")
+            total, per_beam, count = literal(data, r)
+            detail = nonlinearity(r, detail=True)
+            table.append((f, seed, r["peak_stress"], r["strain_at_peak"],
+                          detail["nonlinearity"], detail["broken_before"], bond_share(r),
+                          total, per_beam, count))
+            runs.setdefault(f, r)
+    rows = [(f"fraction {f}, seed {seed}: peak stress {s / 1e6:.2f} MPa (Eq. 4.24 literal: "
+             f"{t / 1e6:.1f} MPa over {c} beams, {p / 1e6:.2f} MPa per beam), strain at "
+             f"peak {e:.2e}, pre-peak non-linearity {n:.2f} ({k} beams broken before the "
+             f"peak), bond share of broken {b:.2f}")
+            for f, seed, s, e, n, k, b, t, p, c in table]
+
+    def mean(column: int) -> list[float]:
+        return [float(np.mean([row[column] for row in table if row[0] == f]))
+                for f in fractions]
+
+    strength, strain, nonlin, bond = mean(2), mean(3), mean(4), mean(6)
+    per_beam = mean(8)
+    rows += [(f"mean of {len(seeds)} at fraction {f}: peak stress {s / 1e6:.2f} MPa "
+              f"({p / 1e6:.2f} MPa per beam by Eq. 4.24), strain at peak {e:.2e}, "
+              f"non-linearity {n:.2f}, bond share {b:.2f}")
+             for f, s, p, e, n, b in zip(fractions, strength, per_beam, strain, nonlin,
+                                         bond, strict=True)]
+    if quick:
+        rows.append("quick mode's 5 x 5 cm, g = 2 mm specimen overestimates the peak strain "
+                    "at low density (the size and g both matter; 10 x 10 cm, g = 1 mm is "
+                    "inside 0.0002-0.0006: docs/concrete.md, Sect. 5.3 part)")
     checks = [
-        ("strength falls with aggregate density (Sect. 5.3)", strength[-1] < strength[0]),
-        ("pre-peak non-linearity falls with density (Sect. 5.3)", nonlin[-1] < nonlin[0]),
+        ("strength falls with aggregate density (Sect. 5.3, seed means)",
+         strength[-1] < strength[0]),
+        ("pre-peak non-linearity falls with density (Sect. 5.3, seed means)",
+         nonlin[-1] < nonlin[0]),
         ("bond fracture dominates at high density (Sect. 5.3)", bond[-1] > 0.5),
-        ("peak strain 0.0002-0.0006 (Sect. 5.3)",
+        ("peak strain 0.0002-0.0006 (Sect. 5.3, seed means)",
          all(2e-4 <= e <= 6e-4 for e in strain)),
     ]
     return {"title": "Three-phase tension vs aggregate density (Sect. 5.3, Table 5.6)",
             "thesis": "strength 0.7-1.7 MPa (its own stress scale) falling with density, "
                       "pre-peak non-linearity falling, bond fracture dominant, peak "
-                      "strain 0.0002-0.0006",
+                      "strain 0.0002-0.0006 (200 x 200 mm, g = 1 mm, 25 % and 50 %, "
+                      "five runs each). mesolab's stress has the specimen's elastic "
+                      "slope; Eq. 4.24 taken literally is shown beside it (its sum grows "
+                      "with the number of beams in the section, Fig. 4.34)",
             "rows": rows, "checks": checks,
-            "plot": [(f"fraction {f}", r) for f, r in zip(fractions, runs, strict=True)]}
+            "plot": [(f"fraction {f}, seed {seeds[0]}", runs[f]) for f in fractions]}
 
 
 def case_size_effect(out: Path, quick: bool) -> dict:
@@ -284,47 +363,161 @@ def case_bending(out: Path, quick: bool) -> dict:
                                                                        strict=True)]}
 
 
-def crack_spread(out: Path, side: float) -> tuple[float, float]:
-    """Spread of the broken beams of the tension phase about the notch line: the RMS of
-    (y - side/2)/side, and the slope of a line fitted to the broken-beam centres."""
-    broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
-    if len(broken) < 3:
-        return float("nan"), float("nan")
-    x, y = broken[:, 2], broken[:, 3]
-    spread = float(np.sqrt(np.mean(((y - side / 2) / side) ** 2)))
-    slope = float(np.polyfit(x, y, 1)[0])
-    return spread, slope
+#: broken beams whose centres are closer than this (in cells g) belong to one crack
+NM_CRACK_LINK = 1.2
+#: a crack starts at a notch when one of its beams lies this close (in g) to the tip
+NM_TIP_REACH = 2.0
 
 
-def nooru_mohamed(side, cell, p, eps_min, seed=1):
+def crack_spread(out: Path, side: float, notch_depth: float, cell: float) -> dict:
+    """Path of the two macro-cracks from the notch tips of a Nooru-Mohamed run (Fig. 5.11).
+
+    Read from the run's last snapshot (``lattice_*.vtu``: initial node positions and the
+    broken flags). Broken beams that share a node form a cluster (a crack through a
+    triangle lattice cuts two edges of each triangle it crosses, and they share a node);
+    the macro-cracks are the clusters that reach within 2 ``cell`` of a notch tip, so
+    scattered damage and cracks that do not start at a notch (Fig. 5.11 d) are left out
+    and counted. A macro-crack beam left of mid-width belongs to the left notch's crack,
+    the others to the right's. For each crack the offset o of a beam centre from the
+    notch line is signed positive in the sense shear opens it (the upper-left face is
+    pushed in +x, the lower-right one held: principal tension along (1, 1), so the left
+    crack runs down and the right one up), against the distance s >= 0 from its tip; the
+    crack's inclination is atan(sum s o / sum s^2) (least squares through the tip).
+
+    Parameters
+    ----------
+    out : Path
+        Run folder.
+    side, notch_depth, cell : float
+        Specimen side, notch depth and mesh cell g, m.
+
+    Returns
+    -------
+    dict
+        ``angle_left``, ``angle_right`` (deg, positive in the shear sense; about 0 for a
+        crack along the notch line), ``angle`` (of the mean slope of the two), ``offset``
+        (RMS of o over both cracks / side), ``macro`` and ``broken`` (beam counts) and
+        ``rms_all`` (RMS of (y - side/2)/side over every broken beam: the former
+        measure, which mixes both cracks and scattered damage).
+    """
+    import meshio
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    mesh = meshio.read(sorted(Path(out).glob("lattice_*.vtu"))[-1])
+    initial = (mesh.points - mesh.point_data["displacement"])[:, :2]
+    ends = mesh.cells[0].data
+    broken = np.flatnonzero(mesh.cell_data["broken"][0] != 0)
+    nan = float("nan")
+    result = {"angle_left": nan, "angle_right": nan, "angle": nan, "offset": nan,
+              "macro": 0, "broken": len(broken), "rms_all": nan}
+    if len(broken) == 0:
+        return result
+    centre = 0.5 * (initial[ends[broken, 0]] + initial[ends[broken, 1]])
+    result["rms_all"] = float(np.sqrt(np.mean(((centre[:, 1] - side / 2) / side) ** 2)))
+    # cracks: broken beams whose centres lie within LINK cells of each other (single
+    # linkage); a truss-like lattice (p -> 0) breaks beams that need not share nodes
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(centre).query_pairs(NM_CRACK_LINK * cell, output_type="ndarray")
+    k = len(broken)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
+    _, label = connected_components(graph, directed=False)
+    tips = np.array([[notch_depth, side / 2], [side - notch_depth, side / 2]])
+    reach = np.linalg.norm(centre[:, None, :] - tips[None], axis=2) <= NM_TIP_REACH * cell
+    at_tip = [np.isin(label, np.unique(label[reach[:, j]])) for j in (0, 1)]
+    macro = at_tip[0] | at_tip[1]
+    result["macro"] = int(macro.sum())
+    # a beam of a crack that reached one tip only belongs to that tip's crack; of a
+    # crack joining both, to the nearer half
+    left_part = at_tip[0] & (~at_tip[1] | (centre[:, 0] < side / 2))
+    right_part = at_tip[1] & ~left_part
+    x, y = centre[:, 0], centre[:, 1]
+    slopes, offsets = [], []
+    for name, part, distance, sense in (
+            ("left", left_part, x - notch_depth, -1.0),
+            ("right", right_part, side - notch_depth - x, 1.0)):
+        s = np.maximum(distance[part], 0.0)
+        o = sense * (y[part] - side / 2)
+        offsets.append(o)
+        if len(s) < 2 or not np.sum(s * s) > 0:
+            continue
+        slope = float(np.sum(s * o) / np.sum(s * s))
+        result[f"angle_{name}"] = float(np.degrees(np.arctan(slope)))
+        slopes.append(slope)
+    if slopes:
+        result["angle"] = float(np.degrees(np.arctan(np.mean(slopes))))
+    every = np.concatenate(offsets)
+    if len(every):
+        result["offset"] = float(np.sqrt(np.mean(every**2)) / side)
+    return result
+
+
+#: Path 4c holds the shear at F_s,max, the largest shear force the specimen sustains
+#: without tension (Sect. 5.1: 27.38 kN = F_s,max for the 200 x 50 mm concrete prism).
+#: The model's own capacity is measured first: mesolab's strengths are 4-5x the
+#: thesis's (docs/lattice.md), so 27.38 kN x side / 0.2 m held only 0.11-0.21 of the
+#: model's first-failure shear (100 and 50 mm sides) and the cracks came out along the
+#: notch line for both p. 0.6 of the first-failure shear (chosen before the bottom face
+#: was freed horizontally: at 0.9 the glued-bottom p = 0.001 prism failed at its
+#: bottom-left corner under the held shear, before any tension).
+NM_4C_FRACTION = 0.6
+#: shear target of the capacity run: far above any capacity (the ramp never ends)
+NM_NO_TARGET = 1e12
+
+
+def nooru_mohamed(side, cell, p, eps_min, seed=1, shear_force=None):
+    """Scenario of the Nooru-Mohamed prism (one-phase material, Sect. 5.1).
+
+    ``shear_force`` (N) is the held shear of path 4c; ``None`` gives the capacity run:
+    the shear ramp (one increment per step) goes on until the shear force has fallen
+    below 0.8 of its maximum (the runner's ``shear_failure_before_target``), and that
+    maximum (``shear_force_max``) is F_s,max.
+    """
+    target = NM_NO_TARGET if shear_force is None else float(shear_force)
     return {
         "specimen": {"dimension": 2, "cell": cell, "seed": seed},
         "material": {"p": p, "eps_min": eps_min},
         "loading": {"test": "nooru_mohamed", "path": "4c", "depth": side,
                     "notch_depth": 0.125 * side, "thickness": 0.05,
-                    "shear_force": 27.38e3 * side / 0.2, "max_strain": 0.004,
+                    "shear_force": target, "max_strain": 0.004,
                     "stop_at_fraction_of_peak": 0.1},
         "output": {"every": 20, "vtk_every": 0},
     }
 
 
 def case_nooru_mohamed(out: Path, quick: bool) -> dict:
-    side, cell = (0.05, 0.0025) if quick else (0.1, 0.0025)
-    rows, spreads = [], {}
+    """Path 4c for p = 0.6 and 0.001 (eps_min = 0.002 for both, so that only p changes).
+
+    Each p first runs shear alone (``nooru_mohamed(..., shear_force=None)``); the 4c run
+    then holds NM_4C_FRACTION of that run's largest shear force. With the runner's stop
+    rules the shear-only run ends at its first broken beam, so that force is the
+    first-failure shear, a lower bound of F_s,max.
+    """
+    side, cell = (0.1, 0.0025) if quick else (0.2, 0.0025)
+    notch = 0.125 * side
+    rows, angles, offsets = [], {}, {}
     for p in (0.6, 0.001):
-        r = run_scenario(nooru_mohamed(side, cell, p, 0.002), out / f"p{p}")
-        spread, slope = crack_spread(Path(r["_out"]), side)
-        spreads[p] = spread
-        rows.append(f"p = {p}: shear held at {r['shear_force_held_mean'] / 1e3:.2f} kN "
-                    f"(target {r['shear_force_target'] / 1e3:.2f} kN, {r['control_phase']}),"
-                    f" peak tension {r['peak_force'] / 1e3:.2f} kN, RMS offset of broken "
-                    f"beams from the notch line {spread:.3f} side, fitted slope {slope:.2f}"
-                    f", stop: {r['stop_reason']}")
-    checks = [("p = 0.6 crack departs more from the horizontal than p = 0.001 (Fig. 5.11)",
-               spreads[0.6] > spreads[0.001])]
+        capacity = run_scenario(nooru_mohamed(side, cell, p, 0.002), out / f"p{p}_shear")
+        f_s = capacity["shear_force_max"]
+        r = run_scenario(nooru_mohamed(side, cell, p, 0.002, shear_force=NM_4C_FRACTION * f_s),
+                         out / f"p{p}")
+        m = crack_spread(Path(r["_out"]), side, notch, cell)
+        angles[p], offsets[p] = m["angle"], m["offset"]
+        rows.append(f"p = {p}: shear alone fails at {f_s / 1e3:.1f} kN ({capacity['stop_reason']}"
+                    f"); 4c holds {r['shear_force_held_mean'] / 1e3:.1f} kN (target "
+                    f"{r['shear_force_target'] / 1e3:.1f} kN, {r['control_phase']}), peak "
+                    f"tension {r['peak_force'] / 1e3:.1f} kN; macro-cracks {m['macro']} of "
+                    f"{m['broken']} broken beams, inclination from the tips (shear sense) "
+                    f"left {m['angle_left']:.0f} deg, right {m['angle_right']:.0f} deg, mean "
+                    f"{m['angle']:.0f} deg, RMS offset {m['offset']:.3f} side (all broken "
+                    f"beams: {m['rms_all']:.3f}); stop: {r['stop_reason']}")
+    checks = [("p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11)",
+               bool(angles[0.6] > angles[0.001]))]
     return {"title": "Nooru-Mohamed path 4c (Sect. 5.1, Fig. 5.11)",
             "thesis": "curved cracks with p = 0.6 and eps_min = 0.002, horizontal cracks "
-                      "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both)",
+                      "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both); "
+                      "4c holds the shear at F_s,max (27.38 kN for the 200 x 50 mm prism)",
             "rows": rows, "checks": checks}
 
 
