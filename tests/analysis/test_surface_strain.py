@@ -192,6 +192,18 @@ def test_a_run_writes_strain_maps_the_dic_reader_loads(tmp_path):
     assert np.nanmean(last["exx"]) < 0
 
 
+def test_bad_strain_map_settings_fail_before_the_run(tmp_path):
+    """A subset larger than the specimen fails when the run is set up, on the
+    undeformed specimen, before any result is written."""
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import parse_scenario
+
+    bad = {**RUN, "output": {**RUN["output"], "strain_map_subset": 0.5}}
+    with pytest.raises(InputError):
+        LatticeRun(parse_scenario(bad), tmp_path, quiet=True)
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.validation
 def test_dic_of_a_simulated_cracked_specimen_matches_its_surface_map(tmp_path):
     """Fig. 5.31: the lattice's own map beside the DIC of a speckle image that the

@@ -100,6 +100,7 @@ class LatticeRun:
         self.wall_time = 0.0
         self.sign = -1.0 if scenario.loading.test == "compression" else 1.0
         self._init_forces()
+        self._check_strain_map()
 
     # -- forces (bending, Nooru-Mohamed) ---------------------------------------------
     def _init_forces(self) -> None:
@@ -247,6 +248,22 @@ class LatticeRun:
                        s.phase, s.alive)
 
     # -- surface strain maps (output.strain_map_*; mesolab.analysis.surface_strain) ----
+    def _strain_map(self, displacement: np.ndarray, index: int):
+        from mesolab.analysis import surface_strain as ss
+
+        output = self.scenario.output
+        spacing = output.strain_map_spacing or 2.0 * self.scenario.specimen.cell
+        return ss.surface_strain_map(
+            self.initial_position, displacement, spacing, subset=output.strain_map_subset,
+            face=(output.strain_map_face or ss.DEFAULT_FACE) if self.state.dimension == 3
+            else None, index=index)
+
+    def _check_strain_map(self) -> None:
+        """Bad strain-map settings (e.g. a subset larger than the face) fail here, on the
+        undeformed specimen, before any result is written, not at the first map."""
+        if self.scenario.output.strain_map_every:
+            self._strain_map(np.zeros_like(self.initial_position), 0)
+
     def write_strain_map(self, previous_step: int, final: bool = False) -> None:
         """``strain_map_NNNNNNNN.{csv,npz}`` in the DIC format whenever the step passes a
         multiple of ``output.strain_map_every``, and at the last step; records in
@@ -260,11 +277,7 @@ class LatticeRun:
         stem = self.out / f"strain_map_{step:08d}"
         if final and stem.with_name(stem.name + ".npz").exists() and step % every == 0:
             return  # written by the periodic rule at this very step
-        spacing = output.strain_map_spacing or 2.0 * self.scenario.specimen.cell
-        surface = ss.surface_strain_map(
-            self.initial_position, self.state.position - self.initial_position, spacing,
-            subset=output.strain_map_subset, face=(output.strain_map_face or ss.DEFAULT_FACE)
-            if self.state.dimension == 3 else None, index=step)
+        surface = self._strain_map(self.state.position - self.initial_position, step)
         files = ss.write_strain_map(stem, surface, maps=output.strain_map_png)
         ss.append_record(self.out / "strain_maps.json", ss.strain_map_record(surface, files,
                                                                              step))
