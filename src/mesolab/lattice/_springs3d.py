@@ -344,18 +344,20 @@ def _fill_pairs(work, degree, row_start, row_end, swirl, s_block):
         work[_p(_SWIRL_D, j)] = swirl[s_block + j, 1]
 
 
+@numba.njit(cache=True, inline="always")
+def _pair_directions(work, j):
+    """u_C and u_D of pair ``j`` of the block, from its pair rows."""
+    return (work[_p(_C, j)], work[_p(_C + 1, j)], work[_p(_C + 2, j)],
+            work[_p(_D, j)], work[_p(_D + 1, j)], work[_p(_D + 2, j)])
+
+
 @numba.njit(cache=True, fastmath=FAST, error_model="numpy", inline="always")
 def _fast_bending(work, n_pairs, last_cross, angle0):
     """Bending rotations of the block's pairs on the fast path (branch-free, vectorised);
     flags the pairs that need the exact path. Dead pairs get identity rotations.
     ``last_cross`` and ``angle0``: flat views of the block's springs, (3 n,) and (2 n,)."""
     for j in range(n_pairs):
-        ucx = work[_p(_C, j)]
-        ucy = work[_p(_C + 1, j)]
-        ucz = work[_p(_C + 2, j)]
-        udx = work[_p(_D, j)]
-        udy = work[_p(_D + 1, j)]
-        udz = work[_p(_D + 2, j)]
+        ucx, ucy, ucz, udx, udy, udz = _pair_directions(work, j)
         crx = ucy * udz - ucz * udy
         cry = ucz * udx - ucx * udz
         crz = ucx * udy - ucy * udx
@@ -397,12 +399,7 @@ def _fast_torsion(work, n_pairs, beta0):
         py = work[_p(_PY, j)]
         pz = work[_p(_PZ, j)]
         sin2 = work[_p(_SIN2, j)]
-        ucx = work[_p(_C, j)]
-        ucy = work[_p(_C + 1, j)]
-        ucz = work[_p(_C + 2, j)]
-        udx = work[_p(_D, j)]
-        udy = work[_p(_D + 1, j)]
-        udz = work[_p(_D + 2, j)]
+        ucx, ucy, ucz, udx, udy, udz = _pair_directions(work, j)
         f = work[_p(_SIGN, j)]
         cos_c, sin_c = off_plane(ucx, ucy, ucz, px, py, pz, work[_p(_C + _TX, j)],
                                  work[_p(_C + _TY, j)], work[_p(_C + _TZ, j)])
