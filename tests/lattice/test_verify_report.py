@@ -119,3 +119,23 @@ def test_resume_reads_finished_runs_back_and_reruns_changed_ones(tmp_path):
         assert changed["_curve"][-1, 1] < first["_curve"][-1, 1]
     finally:
         verify._RESUME.update(active=False, reused=0)
+
+
+def test_compute_time_counts_each_run_once_read_back_runs_included(tmp_path, monkeypatch):
+    """A suite assembled over several ``--resume`` invocations is timed by its runs' own
+    compute times (summary.json), which a read-back run still contributes."""
+    def case(out, quick):
+        verify.run_scenario(_small(), out / "a")
+        return {"title": "Case", "thesis": "x", "rows": [], "checks": []}
+
+    monkeypatch.setattr(verify, "CASES", {"one": case})
+    assert verify.run(_args(tmp_path)) == 0
+    import json
+
+    own = json.loads((tmp_path / "one" / "a" / "summary.json").read_text())["wall_time_s"]
+    assert own > 0
+    assert verify.run(_args(tmp_path, resume=True)) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "1 run(s) read back" in report
+    assert f"compute time of its 1 run(s): {own:.0f} s" in report
+    assert f"compute time of all runs: {own:.0f} s" in report

@@ -67,6 +67,10 @@ def dump_toml(data: dict) -> str:
 
 #: set by :func:`run` for ``--resume``: reuse finished runs, continue checkpointed ones
 _RESUME = {"active": False, "reused": 0}
+#: per case: how many runs it used and the sum of their own compute times
+#: (``wall_time_s`` of each summary.json, read-back runs included), s. A suite assembled
+#: over several ``--resume`` invocations is timed by this sum, not by one clock.
+_TALLY = {"runs": 0, "compute": 0.0}
 
 
 def run_scenario(data: dict, out: Path) -> dict:
@@ -98,6 +102,8 @@ def run_scenario(data: dict, out: Path) -> dict:
         run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
                          specimen=specimen)
         summary = run.run(resume=resume)
+    _TALLY["runs"] += 1
+    _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
     curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
     summary["_curve"] = curve
     summary["_out"] = str(out)
@@ -842,9 +848,11 @@ def _run_cases(out: Path, names: list[str], quick: bool) -> int:
              "with the thesis, not its MPa values.", ""]
     total = time.perf_counter()
     failures = 0
+    compute_total = 0.0
     for name in names:
         started = time.perf_counter()
         _RESUME["reused"] = 0
+        _TALLY.update(runs=0, compute=0.0)
         case_dir = out / name
         case_dir.mkdir(exist_ok=True)
         print(f"mesolab verify: {name} ...", flush=True)
@@ -865,15 +873,18 @@ def _run_cases(out: Path, names: list[str], quick: bool) -> int:
             lines += ["", f"![{name}]({name}/{image})"]
         reused = (f" ({_RESUME['reused']} run(s) read back from an earlier invocation, "
                   "their time not included)" if _RESUME["reused"] else "")
-        lines += ["", f"Wall time: {wall:.0f} s{reused}. Reproduce: `mesolab verify "
-                  f"{'--quick ' if quick else ''}--only {name}`.", ""]
+        compute_total += _TALLY["compute"]
+        lines += ["", f"Wall time: {wall:.0f} s{reused}; compute time of its "
+                  f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
+                  "summary.json times, read-back runs included). Reproduce: `mesolab "
+                  f"verify {'--quick ' if quick else ''}--only {name}`.", ""]
         print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
         # the report so far, after every case: an interrupted full suite (hours) keeps
         # the cases it finished
         _write_report(out, lines + [f"Unfinished: {len(names) - names.index(name) - 1} "
                                     f"case(s) still to run."])
-    lines.append(f"Total wall time: {time.perf_counter() - total:.0f} s; "
-                 f"{failures} check(s) failed.")
+    lines.append(f"Total wall time: {time.perf_counter() - total:.0f} s; compute time of "
+                 f"all runs: {compute_total:.0f} s; {failures} check(s) failed.")
     _write_report(out, lines)
     print(f"mesolab verify: report {out / 'report.md'} ({failures} check(s) failed)")
     return 0
