@@ -139,3 +139,38 @@ def test_compute_time_counts_each_run_once_read_back_runs_included(tmp_path, mon
     assert "1 run(s) read back" in report
     assert f"compute time of its 1 run(s): {own:.0f} s" in report
     assert f"compute time of all runs: {own:.0f} s" in report
+
+
+def _case_in_process(out, quick):
+    # module level: a --jobs worker (spawned) imports it by name
+    import os
+
+    (out / "ran").write_text(str(os.getpid()))
+    return {"title": f"Case {out.name}", "thesis": "x", "rows": [f"pid {os.getpid()}"],
+            "checks": [("ran", True)]}
+
+
+def _case_that_fails(out, quick):
+    raise ValueError("bad specimen")
+
+
+def test_jobs_run_cases_in_other_processes_and_keep_the_suite_order(tmp_path,
+                                                                   monkeypatch):
+    import os
+
+    from mesolab.errors import InputError
+
+    monkeypatch.setattr(verify, "CASES", {"first": _case_in_process,
+                                          "second": _case_that_fails,
+                                          "third": _case_in_process})
+    with pytest.raises(InputError, match="--jobs must be an integer >= 1"):
+        verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only=None, jobs=0))
+    assert not (tmp_path / "report.md").exists()
+    args = argparse.Namespace(out=str(tmp_path), quick=True, only=None, jobs=2)
+    assert verify.run(args) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert report.index("## Case first") < report.index("## second") < report.index(
+        "## Case third")
+    assert "bad specimen" in report and "1 check(s) failed" in report
+    pids = {int((tmp_path / n / "ran").read_text()) for n in ("first", "third")}
+    assert os.getpid() not in pids

@@ -43,6 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "interrupted ones continue from their checkpoints")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a report already in --out")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N",
+                        help="run up to N cases at once, in separate processes, sharing "
+                             "the Numba threads among them (default 1; most runs are "
+                             "small enough for one thread, so 2 on 2 cores nearly halves "
+                             "the time)")
 
 
 def _toml_value(value) -> str:
@@ -825,6 +830,9 @@ def run(args) -> int:
         raise InputError(f"--only {unknown[0]!r} is not a case (expected "
                          f"{', '.join(CASES)})")
     resume, overwrite = getattr(args, "resume", False), getattr(args, "overwrite", False)
+    jobs = getattr(args, "jobs", 1)
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise InputError(f"--jobs must be an integer >= 1 (got {jobs!r})")
     if resume and overwrite:
         raise InputError("--resume and --overwrite exclude each other (got both)")
     if out.exists() and not out.is_dir():
@@ -835,56 +843,120 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     _RESUME["active"] = bool(resume)
     try:
-        return _run_cases(out, names, args.quick)
+        return _run_cases(out, names, args.quick, jobs)
     finally:
         _RESUME["active"] = False
 
 
-def _run_cases(out: Path, names: list[str], quick: bool) -> int:
-    lines = ["# mesolab verify: Chapter 5 of the thesis", "",
-             f"Mode: {'quick' if quick else 'full'}. Each run's scenario is "
-             "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
-             "mesolab's normalisation (elastic slope = E); compare trends and strains "
-             "with the thesis, not its MPa values.", ""]
-    total = time.perf_counter()
+def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
+             threads: int | None = None) -> dict:
+    """Run one case into ``out/name`` and return its report section.
+
+    Returns ``{"lines": [...], "failures": n, "compute": s}``: the Markdown section, the
+    number of failed checks and the summed compute time of its runs. This is what a
+    ``--jobs`` worker process runs (``function`` is passed, not looked up, so that a
+    case defined elsewhere runs the same); ``threads`` sets that process's Numba threads.
+    """
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    _RESUME.update(active=bool(resume) or _RESUME["active"], reused=0)
+    _TALLY.update(runs=0, compute=0.0)
+    started = time.perf_counter()
+    case_dir = out / name
+    case_dir.mkdir(exist_ok=True)
+    print(f"mesolab verify: {name} ...", flush=True)
+    try:
+        result = function(case_dir, quick)
+        image = _plot(out, name, result)
+    except Exception as error:  # one case failing must not hide the others
+        result = {"title": name, "thesis": "", "rows": [f"ERROR: {error!r}"],
+                  "checks": [("case ran", False)]}
+        image = None
+    wall = time.perf_counter() - started
+    lines = [f"## {result['title']}", "", f"Thesis: {result['thesis']}.", "",
+             "Measured:", ""] + [f"- {row}" for row in result["rows"]] + [""]
     failures = 0
-    compute_total = 0.0
-    for name in names:
-        started = time.perf_counter()
-        _RESUME["reused"] = 0
-        _TALLY.update(runs=0, compute=0.0)
-        case_dir = out / name
-        case_dir.mkdir(exist_ok=True)
-        print(f"mesolab verify: {name} ...", flush=True)
-        try:
-            result = CASES[name](case_dir, quick)
-            image = _plot(out, name, result)
-        except Exception as error:  # one case failing must not hide the others
-            result = {"title": name, "thesis": "", "rows": [f"ERROR: {error!r}"],
-                      "checks": [("case ran", False)]}
-            image = None
-        wall = time.perf_counter() - started
-        lines += [f"## {result['title']}", "", f"Thesis: {result['thesis']}.", "",
-                  "Measured:", ""] + [f"- {row}" for row in result["rows"]] + [""]
-        for label, ok in result["checks"]:
-            lines.append(f"- **{'PASS' if ok else 'FAIL'}** {label}")
-            failures += 0 if ok else 1
-        if image:
-            lines += ["", f"![{name}]({name}/{image})"]
-        reused = (f" ({_RESUME['reused']} run(s) read back from an earlier invocation, "
-                  "their time not included)" if _RESUME["reused"] else "")
-        compute_total += _TALLY["compute"]
-        lines += ["", f"Wall time: {wall:.0f} s{reused}; compute time of its "
-                  f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
-                  "summary.json times, read-back runs included). Reproduce: `mesolab "
-                  f"verify {'--quick ' if quick else ''}--only {name}`.", ""]
-        print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
-        # the report so far, after every case: an interrupted full suite (hours) keeps
-        # the cases it finished
-        _write_report(out, lines + [f"Unfinished: {len(names) - names.index(name) - 1} "
-                                    f"case(s) still to run."])
-    lines.append(f"Total wall time: {time.perf_counter() - total:.0f} s; compute time of "
-                 f"all runs: {compute_total:.0f} s; {failures} check(s) failed.")
-    _write_report(out, lines)
+    for label, ok in result["checks"]:
+        lines.append(f"- **{'PASS' if ok else 'FAIL'}** {label}")
+        failures += 0 if ok else 1
+    if image:
+        lines += ["", f"![{name}]({name}/{image})"]
+    reused = (f" ({_RESUME['reused']} run(s) read back from an earlier invocation, "
+              "their time not included)" if _RESUME["reused"] else "")
+    lines += ["", f"Wall time: {wall:.0f} s{reused}; compute time of its "
+              f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
+              "summary.json times, read-back runs included). Reproduce: `mesolab "
+              f"verify {'--quick ' if quick else ''}--only {name}`.", ""]
+    print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
+    return {"lines": lines, "failures": failures, "compute": _TALLY["compute"]}
+
+
+def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
+    header = ["# mesolab verify: Chapter 5 of the thesis", "",
+              f"Mode: {'quick' if quick else 'full'}. Each run's scenario is "
+              "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
+              "mesolab's normalisation (elastic slope = E); compare trends and strains "
+              "with the thesis, not its MPa values.", ""]
+    total = time.perf_counter()
+    sections: dict[str, dict] = {}
+
+    def report(final: bool = False) -> None:
+        # the report so far, after every case, in the suite's order: an interrupted
+        # full suite (hours) keeps the cases it finished
+        lines = list(header)
+        for name in names:
+            if name in sections:
+                lines += sections[name]["lines"]
+        if final:
+            failures = sum(v["failures"] for v in sections.values())
+            compute = sum(v["compute"] for v in sections.values())
+            lines.append(f"Total wall time: {time.perf_counter() - total:.0f} s; compute "
+                         f"time of all runs: {compute:.0f} s; {failures} check(s) failed.")
+        else:
+            left = [n for n in names if n not in sections]
+            lines.append(f"Unfinished: {len(left)} case(s) still to run"
+                         + (f" ({', '.join(left)})." if left else "."))
+        _write_report(out, lines)
+
+    if jobs <= 1 or len(names) <= 1:
+        for name in names:
+            sections[name] = run_case(CASES[name], out, name, quick)
+            report()
+    else:
+        _run_parallel(out, names, quick, jobs, sections, report)
+    report(final=True)
+    failures = sum(v["failures"] for v in sections.values())
     print(f"mesolab verify: report {out / 'report.md'} ({failures} check(s) failed)")
     return 0
+
+
+def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections: dict,
+                  report) -> None:
+    """Cases in ``jobs`` worker processes, each with its share of the Numba threads.
+
+    Spawned, not forked: a forked child of a process whose OpenMP threads have run can
+    hang. On Ctrl-C the workers (same process group) get the interrupt too and save
+    their runs' checkpoints; the cases finished so far stay in the report.
+    """
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    import numba
+
+    threads = max(1, numba.get_num_threads() // jobs)
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        pending = {pool.submit(run_case, CASES[name], out, name, quick,
+                               _RESUME["active"], threads): name for name in names}
+        try:
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    sections[pending.pop(future)] = future.result()
+                report()
+        except BaseException:
+            for future in pending:
+                future.cancel()
+            raise
