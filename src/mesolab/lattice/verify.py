@@ -228,13 +228,13 @@ def case_tension_density(out: Path, quick: bool) -> dict:
             detail = nonlinearity(r, detail=True)
             table.append((f, seed, r["peak_stress"], r["strain_at_peak"],
                           detail["nonlinearity"], detail["broken_before"], bond_share(r),
-                          total, per_beam, count))
+                          total, per_beam, count, ductility(r)))
             runs.setdefault(f, r)
     rows = [(f"fraction {f}, seed {seed}: peak stress {s / 1e6:.2f} MPa (Eq. 4.24 literal: "
              f"{t / 1e6:.1f} MPa over {c} beams, {p / 1e6:.2f} MPa per beam), strain at "
              f"peak {e:.2e}, pre-peak non-linearity {n:.2f} ({k} beams broken before the "
-             f"peak), bond share of broken {b:.2f}")
-            for f, seed, s, e, n, k, b, t, p, c in table]
+             f"peak), bond share of broken {b:.2f}, ductility {u:.2f}")
+            for f, seed, s, e, n, k, b, t, p, c, u in table]
 
     def mean(column: int) -> list[float]:
         return [float(np.mean([row[column] for row in table if row[0] == f]))
@@ -242,11 +242,20 @@ def case_tension_density(out: Path, quick: bool) -> dict:
 
     strength, strain, nonlin, bond = mean(2), mean(3), mean(4), mean(6)
     per_beam = mean(8)
+    # ductility (strain at half the peak after it, over the strain at peak) by the median:
+    # a run whose stress climbs to a late second peak has ~1 and would swing a mean
+    duct = [float(np.nanmedian([row[10] for row in table if row[0] == f]))
+            if any(np.isfinite(row[10]) for row in table if row[0] == f) else float("nan")
+            for f in fractions]
+    scatter = [float(np.std([row[2] for row in table if row[0] == f])) for f in fractions]
     rows += [(f"mean of {len(seeds)} at fraction {f}: peak stress {s / 1e6:.2f} MPa "
               f"({p / 1e6:.2f} MPa per beam by Eq. 4.24), strain at peak {e:.2e}, "
               f"non-linearity {n:.2f}, bond share {b:.2f}")
              for f, s, p, e, n, b in zip(fractions, strength, per_beam, strain, nonlin,
                                          bond, strict=True)]
+    rows += [f"fraction {f}: median ductility {u:.2f}, strength scatter (std over "
+             f"{len(seeds)} seeds) {sd / 1e6:.2f} MPa"
+             for f, u, sd in zip(fractions, duct, scatter, strict=True)]
     if quick:
         rows.append("quick mode's 5 x 5 cm, g = 2 mm specimen overestimates the peak strain "
                     "at low density (the size and g both matter; 10 x 10 cm, g = 1 mm is "
@@ -269,6 +278,15 @@ def case_tension_density(out: Path, quick: bool) -> dict:
         ("bond fracture dominates at high density (Sect. 5.3)", bond[-1] > 0.5),
         ("peak strain 0.0002-0.0006 (Sect. 5.3, seed means)",
          all(2e-4 <= e <= 6e-4 for e in strain)),
+        # the rest of Sect. 5.3's trends: "the material ductility increases when the
+        # density increases. The vertical strain corresponding to the peak increases
+        # with decreasing particle density"; "the scatter of the material strength
+        # increases with decreasing particle density"
+        ("peak strain rises as the density falls (Sect. 5.3, seed means)",
+         strain[0] > strain[-1]),
+        ("ductility rises with density (Sect. 5.3, seed medians)", duct[-1] > duct[0]),
+        (f"strength scatter grows as the density falls (Sect. 5.3, std over "
+         f"{len(seeds)} seeds)", scatter[0] > scatter[-1]),
     ]
     return {"title": "Three-phase tension vs aggregate density (Sect. 5.3, Table 5.6)",
             "thesis": "strength 0.7-1.7 MPa (its own stress scale) falling with density, "
