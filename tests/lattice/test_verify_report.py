@@ -174,3 +174,15 @@ def test_jobs_run_cases_in_other_processes_and_keep_the_suite_order(tmp_path,
     assert "bad specimen" in report and "1 check(s) failed" in report
     pids = {int((tmp_path / n / "ran").read_text()) for n in ("first", "third")}
     assert os.getpid() not in pids
+
+
+def test_work_of_fracture_is_the_length_times_the_area_under_the_curve():
+    # a triangle: 0 to 3 MPa at 1e-4, back to 0 at 3e-4: area 3e6 * 3e-4 / 2 = 450 Pa;
+    # times L = 0.1 m -> 45 N/m
+    strain = np.array([0.0, 1e-4, 2e-4, 3e-4])
+    stress = np.array([0.0, 3e6, 1.5e6, 0.0])
+    summary = _summary(strain, stress, 30e9, np.zeros(4))
+    assert verify.work_of_fracture(summary, 0.1) == pytest.approx(45.0, rel=1e-12)
+    # compression: the same with both signs flipped
+    summary = _summary(-strain, -stress, 30e9, np.zeros(4))
+    assert verify.work_of_fracture(summary, 0.1) == pytest.approx(45.0, rel=1e-12)

@@ -187,6 +187,26 @@ def nonlinearity(summary: dict, detail: bool = False):
     return {"nonlinearity": value, "broken_before": int(curve[peak, 4])}
 
 
+def work_of_fracture(summary: dict, length: float) -> float:
+    """Work of fracture per unit of cross-section, N/m (J/m^2): L times the area under
+    the whole recorded stress-strain curve, i.e. the work of the boundary per unit of
+    section, int F d(delta) / A (to the run's end: its stop rule or max_strain; the
+    elastic energy still stored there is included, a few per cent once the stress has
+    fallen to a fifth of its peak).
+
+    Parameters
+    ----------
+    summary : dict
+        A run's summary with ``_curve`` (columns step, strain, stress in Pa, ...).
+    length : float
+        Gauge length of the strain, m (the specimen's side along the load).
+    """
+    curve = summary["_curve"]
+    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
+    area = float(np.sum(0.5 * (stress[1:] + stress[:-1]) * np.diff(strain)))
+    return area * float(length)
+
+
 def bond_share(summary: dict) -> float:
     broken = summary["broken_by_phase"]
     total = sum(broken.values())
@@ -352,17 +372,21 @@ def case_size_effect(out: Path, quick: bool) -> dict:
             # (at 0.002 one 50 mm run of the 2026-12 report ended at 0.52 of its peak)
             r = run_scenario(concrete((d, d), cell, 0.4, seed, max_strain=0.004),
                              out / f"D{d}_seed{seed}")
-            results.append((d, seed, r["peak_stress"], ductility(r), r["strain_at_peak"]))
+            results.append((d, seed, r["peak_stress"], ductility(r), r["strain_at_peak"],
+                            work_of_fracture(r, d)))
     size = [r[0] for r in results]
     strength = [r[2] for r in results]
     mean = {d: np.mean([r[2] for r in results if r[0] == d]) for d in sizes}
     # the median: one seed whose stress climbs past a first macro-crack to a late second
     # peak (30 mm, 8 mm aggregates) has ductility ~1 and would swing a mean of three
     duct = {d: float(np.nanmedian([r[3] for r in results if r[0] == d])) for d in sizes}
+    energy = {d: float(np.median([r[5] for r in results if r[0] == d])) for d in sizes}
     rows = [f"D = {d * 1e3:.0f} mm, seed {seed}: peak {s / 1e6:.2f} MPa at strain {e:.2e}, "
-            f"ductility {u:.2f}" for d, seed, s, u, e in results]
+            f"ductility {u:.2f}, work of fracture {w:.0f} N/m"
+            for d, seed, s, u, e, w in results]
     rows += [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} MPa, median ductility "
-             f"{duct[d]:.2f} ({len(seeds)} seeds)" for d in sizes]
+             f"{duct[d]:.2f}, median work of fracture {energy[d]:.0f} N/m ({len(seeds)} "
+             "seeds)" for d in sizes]
     fit_ok = False
     try:
         fit = fit_size_effect(size, strength)
@@ -374,6 +398,10 @@ def case_size_effect(out: Path, quick: bool) -> dict:
         rows.append(f"Eq. 3.6 fit not possible: {error}")
     checks = [("smaller specimens stronger (Sect. 5.4)", mean[sizes[0]] > mean[sizes[-1]]),
               ("smaller specimens more ductile (Sect. 5.4)", duct[sizes[0]] > duct[sizes[-1]]),
+              # Sect. 5.4 "In turn, the fracture energy decreases" (with decreasing size);
+              # Ch. 6: "an increase of fracture energy with size"
+              ("work of fracture grows with size (Sect. 5.4, Ch. 6; seed medians)",
+               energy[sizes[-1]] > energy[sizes[0]]),
               ("size-effect law fitted", fit_ok)]
     return {"title": "Size effect in tension (Sect. 5.4, Eq. 3.6)",
             "thesis": "smaller specimens stronger and more ductile; experiments: D0 = "
