@@ -186,3 +186,15 @@ def test_work_of_fracture_is_the_length_times_the_area_under_the_curve():
     # compression: the same with both signs flipped
     summary = _summary(-strain, -stress, 30e9, np.zeros(4))
     assert verify.work_of_fracture(summary, 0.1) == pytest.approx(45.0, rel=1e-12)
+
+
+def test_energy_ductility_is_post_over_pre_peak_energy():
+    # Sect. 5.1's definition; pre-peak 3e6 * 1e-4 / 2 = 150 Pa, post-peak
+    # (3 + 1.5)/2 e6 * 1e-4 + 1.5/2 e6 * 1e-4 = 300 Pa: ratio 2
+    strain = np.array([0.0, 1e-4, 2e-4, 3e-4])
+    stress = np.array([0.0, 3e6, 1.5e6, 0.0])
+    summary = _summary(strain, stress, 30e9, np.zeros(4))
+    assert verify.energy_ductility(summary) == pytest.approx(2.0, rel=1e-12)
+    # a run that ends above half its peak has not shown its post-peak energy
+    summary = _summary(strain[:3], np.array([0.0, 3e6, 2e6]), 30e9, np.zeros(3))
+    assert np.isnan(verify.energy_ductility(summary))

@@ -129,8 +129,11 @@ def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
 
 
 def ductility(summary: dict, fraction: float = 0.5) -> float:
-    """Post-peak ductility: the strain at which the stress falls for good below
+    """Post-peak strain ratio: the strain at which the stress falls for good below
     ``fraction`` of its peak, over the strain at peak (1: perfectly brittle).
+
+    A measure of ours, shown beside the thesis's own ductility (:func:`energy_ductility`,
+    Sect. 5.1), on which the checks are made.
 
     "For good" is the last recorded point at or above ``fraction * peak`` (the lattice's
     stress oscillates as beams break, so a first crossing may be followed by a recovery),
@@ -150,6 +153,29 @@ def ductility(summary: dict, fraction: float = 0.5) -> float:
     t = (s0 - level) / (s0 - s1) if s0 > s1 else 0.0
     end = strain[last] + t * (strain[last + 1] - strain[last])
     return float(end / strain[peak])
+
+
+def energy_ductility(summary: dict, fraction: float = 0.5) -> float:
+    """Ductility as the thesis defines it (Sect. 5.1): "the ratio between the energy
+    consumed during the fracture process after and before the peak".
+
+    ``int_peak^end sigma d eps / int_0^peak sigma d eps`` over the recorded curve (to the
+    run's stop). NaN when the run ended before its stress fell below ``fraction`` of
+    the peak: the post-peak energy would be cut short (max_strain or max_steps reached
+    on the softening branch, or no softening at all).
+    """
+    curve = summary["_curve"]
+    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
+    peak = int(np.argmax(stress))
+    if not strain[peak] > 0 or stress[-1] >= fraction * stress[peak]:
+        return float("nan")
+
+    def work(a: int, b: int) -> float:
+        return float(np.sum(0.5 * (stress[a + 1:b + 1] + stress[a:b])
+                            * np.diff(strain[a:b + 1])))
+
+    before = work(0, peak)
+    return work(peak, len(stress) - 1) / before if before > 0 else float("nan")
 
 
 def nonlinearity(summary: dict, detail: bool = False):
@@ -248,13 +274,14 @@ def case_tension_density(out: Path, quick: bool) -> dict:
             detail = nonlinearity(r, detail=True)
             table.append((f, seed, r["peak_stress"], r["strain_at_peak"],
                           detail["nonlinearity"], detail["broken_before"], bond_share(r),
-                          total, per_beam, count, ductility(r)))
+                          total, per_beam, count, energy_ductility(r), ductility(r)))
             runs.setdefault(f, r)
     rows = [(f"fraction {f}, seed {seed}: peak stress {s / 1e6:.2f} MPa (Eq. 4.24 literal: "
              f"{t / 1e6:.1f} MPa over {c} beams, {p / 1e6:.2f} MPa per beam), strain at "
              f"peak {e:.2e}, pre-peak non-linearity {n:.2f} ({k} beams broken before the "
-             f"peak), bond share of broken {b:.2f}, ductility {u:.2f}")
-            for f, seed, s, e, n, k, b, t, p, c, u in table]
+             f"peak), bond share of broken {b:.2f}, ductility {u:.2f} (post/pre-peak "
+             f"energy; strain at half the peak over strain at peak {v:.2f})")
+            for f, seed, s, e, n, k, b, t, p, c, u, v in table]
 
     def mean(column: int) -> list[float]:
         return [float(np.mean([row[column] for row in table if row[0] == f]))
@@ -262,8 +289,8 @@ def case_tension_density(out: Path, quick: bool) -> dict:
 
     strength, strain, nonlin, bond = mean(2), mean(3), mean(4), mean(6)
     per_beam = mean(8)
-    # ductility (strain at half the peak after it, over the strain at peak) by the median:
-    # a run whose stress climbs to a late second peak has ~1 and would swing a mean
+    # ductility (Sect. 5.1: post- over pre-peak energy) by the median: a run whose stress
+    # climbs to a late second peak has a small one and would swing a mean
     duct = [float(np.nanmedian([row[10] for row in table if row[0] == f]))
             if any(np.isfinite(row[10]) for row in table if row[0] == f) else float("nan")
             for f in fractions]
@@ -372,18 +399,19 @@ def case_size_effect(out: Path, quick: bool) -> dict:
             # (at 0.002 one 50 mm run of the 2026-12 report ended at 0.52 of its peak)
             r = run_scenario(concrete((d, d), cell, 0.4, seed, max_strain=0.004),
                              out / f"D{d}_seed{seed}")
-            results.append((d, seed, r["peak_stress"], ductility(r), r["strain_at_peak"],
-                            work_of_fracture(r, d)))
+            results.append((d, seed, r["peak_stress"], energy_ductility(r),
+                            r["strain_at_peak"], work_of_fracture(r, d), ductility(r)))
     size = [r[0] for r in results]
     strength = [r[2] for r in results]
     mean = {d: np.mean([r[2] for r in results if r[0] == d]) for d in sizes}
     # the median: one seed whose stress climbs past a first macro-crack to a late second
-    # peak (30 mm, 8 mm aggregates) has ductility ~1 and would swing a mean of three
+    # peak (30 mm, 8 mm aggregates) has almost no post-peak branch and would swing a mean
+    # of three
     duct = {d: float(np.nanmedian([r[3] for r in results if r[0] == d])) for d in sizes}
     energy = {d: float(np.median([r[5] for r in results if r[0] == d])) for d in sizes}
     rows = [f"D = {d * 1e3:.0f} mm, seed {seed}: peak {s / 1e6:.2f} MPa at strain {e:.2e}, "
-            f"ductility {u:.2f}, work of fracture {w:.0f} N/m"
-            for d, seed, s, u, e, w in results]
+            f"ductility {u:.2f} (post/pre-peak energy; strain ratio {v:.2f}), work of "
+            f"fracture {w:.0f} N/m" for d, seed, s, u, e, w, v in results]
     rows += [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} MPa, median ductility "
              f"{duct[d]:.2f}, median work of fracture {energy[d]:.0f} N/m ({len(seeds)} "
              "seeds)" for d in sizes]
@@ -431,10 +459,11 @@ def case_nonlocal(out: Path, quick: bool) -> dict:
         runs.append(run_scenario(data, out / f"lc_{lc * 1e3:.1f}mm"))
     strength = [r["peak_stress"] for r in runs]
     strain = [r["strain_at_peak"] for r in runs]
-    duct = [ductility(r) for r in runs]
+    duct = [energy_ductility(r) for r in runs]
     rows = [f"l_c = {f} g = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak "
-            f"{e:.2e}, ductility (strain at half the peak after it / strain at peak) "
-            f"{d:.3f}, stop: {r['stop_reason']}"
+            f"{e:.2e}, ductility (Sect. 5.1: post/pre-peak energy) {d:.3f} (strain at half "
+            f"the peak after it / strain at peak {ductility(r):.3f}), stop: "
+            f"{r['stop_reason']}"
             for f, lc, s, e, d, r in zip(factors, lengths, strength, strain, duct, runs,
                                          strict=True)]
     checks = [("strength grows with l_c (Sect. 5.5)", strength[-1] > strength[0]),
@@ -780,7 +809,9 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
                       max_strain=0.004)
     square["aggregates"]["margin"] = 0.0
     flat = run_scenario(square, out / "square_5cm_2d")
-    duct = {name: ductility(r) for name, r in (*cubes.items(), ("square", flat))}
+    pairs = (*cubes.items(), ("square", flat))
+    duct = {name: energy_ductility(r) for name, r in pairs}  # Sect. 5.1's definition
+    ratio = {name: ductility(r) for name, r in pairs}
 
     def first_break(r: dict) -> str:
         # the curve's first row with a broken beam: in concrete, the bond's first
@@ -793,17 +824,19 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
 
     rows = [f"{side * 100:.0f} cm cube, g = {cell * 1e3:.1f} mm: peak "
             f"{r['peak_stress'] / 1e6:.2f} MPa at strain {r['strain_at_peak']:.2e}, "
-            f"ductility {duct[side]:.2f}, {first_break(r)}, {r['beams']} beams, "
+            f"ductility {duct[side]:.2f} (post/pre-peak energy; strain ratio "
+            f"{ratio[side]:.2f}), {first_break(r)}, {r['beams']} beams, "
             f"{r['wall_time_s']:.0f} s, stop: {r['stop_reason']}" for side, r in cubes.items()]
     rows.append(f"5 cm square (2D), same concrete and g: peak {flat['peak_stress'] / 1e6:.2f} "
-                f"MPa at strain {flat['strain_at_peak']:.2e}, ductility {duct['square']:.2f}, "
-                f"{first_break(flat)}")
+                f"MPa at strain {flat['strain_at_peak']:.2e}, ductility {duct['square']:.2f} "
+                f"(strain ratio {ratio['square']:.2f}), {first_break(flat)}")
     small = cubes[0.05]
-    spans = [(duct[key] - 1.0) * r["strain_at_peak"]
+    spans = [(ratio[key] - 1.0) * r["strain_at_peak"]
              for key, r in ((0.05, small), ("square", flat))]
     rows.append(f"post-peak strain span from the peak to half of it: 5 cm cube {spans[0]:.2e}, "
-                f"5 cm square {spans[1]:.2e} (the ductility above is that span over the "
-                f"strain at peak, so a late, matrix-carried 3D peak lowers it)")
+                f"5 cm square {spans[1]:.2e} (the strain ratio above is that span over the "
+                f"strain at peak, so a late, matrix-carried 3D peak lowers it; the energy "
+                f"ratio too, by the large pre-peak work of that hardening)")
     rows.append("the 3D peak strain is not the 2D one's: after the bond beams break the "
                 "matrix skeleton, which percolates in 3D, carries on towards its own "
                 "eps_min (docs/verification.md)")
