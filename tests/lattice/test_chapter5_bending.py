@@ -65,7 +65,7 @@ def test_curve_has_deflection_and_force_and_a_peak(bent):
     runner, summary, out = bent
     with open(out / "curve.csv") as handle:
         rows = list(csv.reader(handle))
-    assert rows[0] == ["step", "deflection", "force"]
+    assert rows[0] == ["step", "deflection", "force", "cmod"]
     data = np.array(rows[1:], float)
     assert np.all(np.diff(data[:, 1]) > 0)  # deflection grows under displacement control
     assert summary["peak_force"] == pytest.approx(data[:, 2].max())

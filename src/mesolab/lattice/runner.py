@@ -33,7 +33,7 @@ from mesolab.specimen.build import build_specimen
 CURVE_HEADER = ("step", "strain", "stress", "lateral_strain", "broken_beams")
 #: curve.csv of the force-measured tests (forces in N, displacements in m)
 FORCE_HEADERS = {
-    "three_point_bending": ("step", "deflection", "force"),
+    "three_point_bending": ("step", "deflection", "force", "cmod"),
     "nooru_mohamed": ("step", "tension_displacement", "tension_force",
                       "shear_displacement", "shear_force", "broken_beams"),
 }
@@ -46,6 +46,41 @@ NM_PATH_FORCE = {"4a": 5.0e3, "4b": 10.0e3, "4c": 27.38e3}
 #: period of about 170 steps after a 78 kN peak; a 400-step window spans 2.3 periods)
 NM_STOP_WINDOW_STEPS_PER_CELL = 10.0
 NM_STOP_MIN_ROWS = 3
+#: bending under CMOD control (loading.control = "cmod", OpeningControl): the load
+#: point's increment is reset every BENDING_CMOD_CHUNK steps, whatever output.every is,
+#: with a per-step gain 1 / (BENDING_CMOD_TIME_STEPS_PER_CELL x cells of the span) (the
+#: loop's time constant in steps; the CMOD's delay and the beam's swings, which it must
+#: outlast, grow with the cells the deformation wave crosses), after
+#: BENDING_CMOD_CALIBRATION_STEPS_PER_CELL steps per cell g of the span at the ordinary
+#: increment that measure the elastic CMOD / deflection ratio. Measured on the 80 mm
+#: beam of `mesolab verify` quick (g = 4 mm, three-phase, seed 1, 1.14 nm of CMOD per
+#: step): the CMOD answers a load-point change within about 100 steps, the force of the
+#: intact beam swings with a period of about 550 steps and the cracked beam's with about
+#: 1 800; the secant ratio is 0.27-0.28 from 600 to 9 000 steps (0.284 after 2 400) and
+#: rises to 0.5 at the peak. Pre-peak force ripple (RMS about a quadratic fit over steps
+#: 20 000-38 000): gain 4e-3 per step 1.6 kN, 1e-3 1.3 kN (the loop cycles with a period
+#: of about 4 200 steps and a growing amplitude), 2.5e-4 280 N, 1e-4 150 N, against
+#: 200 N under displacement control; peak force at 1e-4 11.27 kN (displacement
+#: control 11.34 kN). Hence 1e-4 at 60 cells of span: 160 steps per cell. The low gain
+#: lets the CMOD run ahead of its target as micro-cracking raises the ratio (by up to
+#: 8 um before the peak at 1e-4) and does not stop the crack's own run at the peak
+#: (CMOD 77 -> 113 um in 2 400 steps, the target 3 um); the load point then goes back at
+#: the clip, 155 -> 124 um.
+BENDING_CMOD_CHUNK = 10
+BENDING_CMOD_TIME_STEPS_PER_CELL = 160
+BENDING_CMOD_CALIBRATION_STEPS_PER_CELL = 40
+#: under CMOD control the force-fall stop rule judges this many steps per cell g of the
+#: span (whole rows, at least NM_STOP_MIN_ROWS): more than one swing of the cracked beam
+#: (about 1 800 steps at 60 cells, see above)
+BENDING_CMOD_STOP_STEPS_PER_CELL = 40
+#: default loading.max_cmod under CMOD control, in units of the depth D: the same D/200
+#: as max_deflection's default (the elastic CMOD is 0.28 of the deflection, 0.5 at the
+#: peak on the 80 mm beam, so it is reached later than D/200 of deflection would be)
+BENDING_MAX_CMOD_RATIO = 1.0 / 200
+#: a snap-back: after the peak the load point went back up, its deflection falling
+#: below the deflection at peak by more than this fraction of it (1 %: 1.5 um, about
+#: 390 increments, on the 80 mm beam at g = 4 mm; a load point that only waits is none)
+SNAP_BACK_TOLERANCE = 0.01
 BROKEN_HEADER = ("step", "beam", "x", "y", "z", "phase", "strain")
 RESULT_FILES = ("summary.json", "curve.csv", "broken.csv", "checkpoint.npz")
 
@@ -117,6 +152,11 @@ class LatticeRun:
         self.force_rows: list[tuple] = []
         self.meters = {}
         self.controller = None
+        self.opening = None
+        loading = self.scenario.loading
+        if loading.control == "cmod" and self.setup.kind != "three_point_bending":
+            raise InputError(f"loading.control = 'cmod' needs test = 'three_point_bending' "
+                             f"(got test {loading.test!r})")
         if not self.setup.force_groups:
             return
         point, normal, area = self.setup.force_section
@@ -124,6 +164,15 @@ class LatticeRun:
         self.meters = {name: GroupForce(self.state, self.lattice.table, nodes, d,
                                         self.force_factor)
                        for name, (nodes, d) in self.setup.force_groups.items()}
+        if self.setup.kind == "three_point_bending" and loading.control == "cmod":
+            from mesolab.loading.control import OpeningControl
+            from mesolab.loading.geometry import bending_dimensions
+
+            cells = bending_dimensions(loading)["span"] / self.scenario.specimen.cell
+            self.opening = OpeningControl(
+                self.increment,
+                int(np.ceil(BENDING_CMOD_CALIBRATION_STEPS_PER_CELL * cells)),
+                gain=1.0 / (BENDING_CMOD_TIME_STEPS_PER_CELL * cells))
         if self.setup.kind == "nooru_mohamed":
             from mesolab.analysis.forces import mean_modulus
             from mesolab.loading.geometry import nooru_mohamed_dimensions
@@ -149,13 +198,21 @@ class LatticeRun:
         s = self.state
         return float(np.mean((s.position[nodes] - self.initial_position[nodes]) @ d))
 
+    def cmod(self) -> float:
+        """Crack-mouth opening of a bending beam, m: the mean displacement of the gauge
+        nodes right of the notch mouth minus that of those left of it, horizontally
+        (the setup's ``gauges["cmod"]``); positive when the mouth opens."""
+        left, right, d = self.setup.gauges["cmod"]
+        u = self.state.position - self.initial_position
+        return float(np.mean(u[right] @ d) - np.mean(u[left] @ d))
+
     def _record_forces(self) -> None:
         if not self.meters:
             return
         step = self.state.step
         if self.setup.kind == "three_point_bending":
             self.force_rows.append((step, self.group_displacement("load"),
-                                    self.meters["load"].measure()))
+                                    self.meters["load"].measure(), self.cmod()))
         else:
             self.force_rows.append((step, self.group_displacement("tension"),
                                     self.meters["tension"].measure(),
@@ -163,14 +220,42 @@ class LatticeRun:
                                     self.meters["shear"].measure(),
                                     int(self.state.n_beams - np.count_nonzero(self.state.alive))))
 
-    def _control(self, steps: int) -> None:
-        """Nooru-Mohamed 4a-4c increments for the next ``steps`` steps (Sect. 5.1).
+    def _advance(self, steps: int) -> None:
+        """Advance ``steps`` steps, resetting the controlled increments on the way.
 
-        Shear phase: the shear group's increment by force control up to the target,
-        and the top group's normal increment by force control at F_T = 0. Once the
-        shear is held: the shear stays under force control and the top is pulled by one
-        increment per step (displacement control).
+        Under CMOD control the load point's increment is set every
+        ``BENDING_CMOD_CHUNK`` steps within the chunk (the sub-chunks start where the
+        chunk does, so a resumed run splits them alike); otherwise once per chunk.
         """
+        if self.opening is None:
+            self._control(steps)
+            self.lattice.advance(steps)
+            return
+        done = 0
+        while done < steps:
+            n = min(BENDING_CMOD_CHUNK, steps - done)
+            self._control(n)
+            self.lattice.advance(n)
+            done += n
+
+    def _control(self, steps: int) -> None:
+        """Controlled increments for the next ``steps`` steps.
+
+        Bending under CMOD control: the load group's increment from the crack-mouth
+        opening (:class:`mesolab.loading.control.OpeningControl`).
+
+        Nooru-Mohamed 4a-4c (Sect. 5.1): shear phase: the shear group's increment by
+        force control up to the target, and the top group's normal increment by force
+        control at F_T = 0. Once the shear is held: the shear stays under force control
+        and the top is pulled by one increment per step (displacement control).
+        """
+        if self.opening is not None:
+            increment = self.opening.next_increment(self.cmod(),
+                                                    self.group_displacement("load"),
+                                                    self.state.step)
+            group = self.setup.groups["load"]
+            self.lattice.boundary.vector[group] = increment * self.setup.load_direction
+            return
         if self.controller is None:
             return
         row = self.force_rows[-1]
@@ -206,7 +291,8 @@ class LatticeRun:
             "controller": self.controller.state() if self.controller else None,
             "normal_controller": (self.normal_controller.state() if self.controller
                                   else None),
-            "tension_start": getattr(self, "tension_start", None)}))
+            "tension_start": getattr(self, "tension_start", None),
+            "opening": self.opening.state() if self.opening else None}))
         save_npz(self.out / "checkpoint.npz", arrays)
 
     def load_checkpoint(self) -> None:
@@ -237,6 +323,8 @@ class LatticeRun:
             if meta.get("normal_controller"):
                 self.normal_controller.restore(meta["normal_controller"])
             self.tension_start = meta.get("tension_start")
+        if self.opening is not None and meta.get("opening"):
+            self.opening.restore(meta["opening"])
         self.wall_time = float(meta["wall_time"])
 
     # -- recording ------------------------------------------------------------------
@@ -345,6 +433,10 @@ class LatticeRun:
         if self.setup.kind == "three_point_bending":
             from mesolab.loading.geometry import bending_dimensions
 
+            if loading.max_cmod is not None and rows[-1, 3] >= loading.max_cmod:
+                return "max_cmod"
+            if self.opening is not None:
+                return self._should_stop_cmod(rows, broken)
             dims = bending_dimensions(loading)
             limit = loading.max_deflection or dims["depth"] / 200
             displacement, force = rows[:, 1], rows[:, 2]
@@ -355,6 +447,36 @@ class LatticeRun:
         peak = int(np.argmax(force))
         if (broken > 0 and peak < len(force) - 1 and force[peak] > 0
                 and force[-1] < loading.stop_at_fraction_of_peak * force[peak]):
+            return "force_below_fraction_of_peak"
+        if np.count_nonzero(self.state.alive) == 0:
+            return "no_beams_left"
+        return None
+
+    def _should_stop_cmod(self, rows: np.ndarray, broken: int) -> str | None:
+        """Stop rules of bending under CMOD control.
+
+        The run ends at ``max_cmod`` (default ``BENDING_MAX_CMOD_RATIO`` D), at an
+        explicitly given ``max_deflection``, or when the force has fallen for good
+        below ``stop_at_fraction_of_peak`` of its peak (:func:`fallen_below` over
+        ``BENDING_CMOD_STOP_STEPS_PER_CELL`` steps per cell of the span: the forces
+        swing in the explicit scheme, as in the Nooru-Mohamed test). The deflection alone is no stop rule: in a snap-back it
+        goes back.
+        """
+        from mesolab.loading.control import fallen_below
+        from mesolab.loading.geometry import bending_dimensions
+
+        loading = self.scenario.loading
+        limit = loading.max_cmod or BENDING_MAX_CMOD_RATIO * bending_dimensions(
+            loading)["depth"]
+        if rows[-1, 3] >= limit:
+            return "max_cmod"
+        if loading.max_deflection is not None and rows[-1, 1] >= loading.max_deflection:
+            return "max_deflection"
+        cells = bending_dimensions(loading)["span"] / self.scenario.specimen.cell
+        window = max(NM_STOP_MIN_ROWS, int(np.ceil(BENDING_CMOD_STOP_STEPS_PER_CELL * cells
+                                                   / self.scenario.output.every)))
+        if broken > 0 and fallen_below(rows[:, 2], loading.stop_at_fraction_of_peak,
+                                       window):
             return "force_below_fraction_of_peak"
         if np.count_nonzero(self.state.alive) == 0:
             return "no_beams_left"
@@ -434,8 +556,7 @@ class LatticeRun:
                 if vtk_every:
                     chunk = min(chunk, vtk_every - self.state.step % vtk_every)
                 before = self.state.step
-                self._control(chunk)
-                self.lattice.advance(chunk)
+                self._advance(chunk)
                 row = self._record(before)
                 self._record_forces()
                 bar.update(min(chunk, max(0, expected - bar.n)))
@@ -546,8 +667,20 @@ class LatticeRun:
         out = {"force_area_factor_m2": self.force_factor}
         if self.setup.kind == "three_point_bending":
             peak = int(np.argmax(rows[:, 2]))
+            after = rows[peak:, 1]
+            lowest = float(after.min())
             out.update(peak_force=float(rows[peak, 2]),
-                       deflection_at_peak=float(rows[peak, 1]))
+                       deflection_at_peak=float(rows[peak, 1]),
+                       cmod_at_peak=float(rows[peak, 3]),
+                       control=self.scenario.loading.control,
+                       # the load point went back up after the peak (it can only under
+                       # CMOD control): a snap-back, class-II softening
+                       min_post_peak_deflection=lowest,
+                       snap_back=bool(lowest < (1 - SNAP_BACK_TOLERANCE) * rows[peak, 1]))
+            if self.opening is not None:
+                out.update(cmod_elastic_ratio=self.opening.ratio,
+                           cmod_rate_per_step=self.opening.rate,
+                           cmod_calibration_steps=self.opening.calibration_steps)
         else:
             peak = int(np.argmax(rows[:, 2]))
             start = self.tension_start

@@ -41,6 +41,12 @@ class LoadingConfig(Strict):
     notch_depth: float | None = Field(None, gt=0)  # m (bending: D/10; NM: 25 mm)
     notch_width: float | None = Field(None, gt=0)  # m (bending: 3 mm; NM: 5 mm)
     max_deflection: float | None = Field(None, gt=0)  # m, bending stop (default D/200)
+    # bending: what the machine holds to a constant rate, the load point's deflection or
+    # the crack-mouth opening (CMOD; the load point may move back in a snap-back, see
+    # mesolab.loading.control.OpeningControl); max_cmod stops either (default under
+    # "cmod": mesolab.lattice.runner.BENDING_MAX_CMOD_RATIO D)
+    control: Literal["deflection", "cmod"] = "deflection"
+    max_cmod: float | None = Field(None, gt=0)  # m
     path: Literal["4a", "4b", "4c"] | None = None  # Nooru-Mohamed load path
     shear_force: float | None = Field(None, gt=0)  # N, overrides the path's value
     shear_rate: float = Field(1.0, gt=0)  # NM shear ramp: displacement per step / step
@@ -158,6 +164,23 @@ def _parse_phases(table: dict, aggregates_table: dict | None):
     return phases, validate(AggregatesConfig, values, prefix="aggregates")
 
 
+def check_control(loading: LoadingConfig) -> None:
+    """Refuse ``loading.control = "cmod"`` and ``loading.max_cmod`` outside bending.
+
+    The crack-mouth opening is measured across the bending beam's notch mouth only
+    (:func:`mesolab.loading.tests.bending_setup`).
+    """
+    if loading.test == "three_point_bending":
+        return
+    if loading.control != "deflection":
+        raise InputError(f"loading.control = {loading.control!r} needs test = "
+                         f"'three_point_bending' (got test {loading.test!r}); other tests "
+                         "take 'deflection' (displacement control)")
+    if loading.max_cmod is not None:
+        raise InputError(f"loading.max_cmod applies only to three_point_bending (got test "
+                         f"{loading.test!r})")
+
+
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
     known = set(TABLES) | {"phases", "aggregates", "nonlocal"}
@@ -177,6 +200,7 @@ def parse_scenario(data: dict) -> Scenario:
         raise InputError("aggregates need [phases] (e.g. phases.preset = 'three-phase')")
     if "nonlocal" in data:
         tables["nonlocal_"] = validate(NonlocalConfig, data["nonlocal"], prefix="nonlocal")
+    check_control(tables["loading"])
     from mesolab.loading.geometry import derive_specimen
 
     tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])

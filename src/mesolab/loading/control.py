@@ -22,6 +22,11 @@ control"). The same controller serves both forces of that path: the shear group'
 The force therefore follows the target to within the change that one chunk of steps
 produces; record often (small ``output.every``) for tight control.
 
+:class:`OpeningControl` is the bending test's CMOD control (``loading.control =
+"cmod"``): the load point's increment is set so that the crack-mouth opening grows at a
+constant rate, as a laboratory's servo-loop on a clip gauge does to follow a softening
+branch that snaps back under load-point control (the load point may move back up).
+
 :func:`fallen_below` is the stop rule of a force-measured run: the explicit update
 makes the force swing when beams break (the released strain travels through the
 specimen as a wave), so a force that dips below a fraction of its peak for a row or
@@ -138,3 +143,90 @@ def fallen_below(force, fraction: float, window: int) -> bool:
     if not peak > 0 or peak_end > len(force) - window:
         return False
     return bool(np.all(force[-window:] < fraction * peak))
+
+
+@dataclass
+class OpeningControl:
+    """CMOD control of a bending beam: the load point's increment (m per step) that
+    makes the crack-mouth opening follow ``rate * step``.
+
+    Calibration (``phase = "calibrate"``): the first ``calibration_steps`` steps move
+    the load point by the ordinary ``increment`` per step; at their end the secant
+    ``ratio`` = CMOD / deflection is taken as the elastic ratio and the opening rate is
+    ``rate = ratio * increment`` (m per step), so that in the elastic range the load
+    point moves at the ordinary increment and S_critical (Eq. 4.26) holds as under
+    displacement control. The target continues the calibration's line:
+    target(step) = rate * step.
+
+    Control (``phase = "control"``): before each chunk of steps the increment is
+
+        increment + gain * (rate * step - CMOD) / ratio,
+
+    clipped to +-``max_factor * increment`` (the boundary never moves faster than
+    ``max_factor`` times the S_critical increment, in either direction; a negative
+    increment lifts the load point, which traces a snap-back). The first term is the
+    elastic feed-forward, the second a proportional correction whose gain is per step:
+    ``(target - CMOD) / ratio`` is the opening error in load-point metres, and a
+    per-step gain g closes it with a time constant of 1/g steps, independent of the
+    chunk length. The LGM is explicit and kinematic: a load-point change reaches the
+    notch mouth only after the deformation wave has crossed the beam (the CMOD answers
+    within about 100 steps on an 80 mm beam at g = 4 mm, and the beam swings with a
+    period of about 550 steps), so the time constant must be long against that delay;
+    see ``BENDING_CMOD_TIME_STEPS_PER_CELL`` in :mod:`mesolab.lattice.runner` for the measured values.
+    With the clip the steady opening error stays below
+    ``(1 + max_factor) * rate / gain``.
+    """
+
+    increment: float  # m per step, the ordinary (S_critical) load-point increment
+    calibration_steps: int  # steps at the ordinary increment before the ratio is taken
+    gain: float = 1e-3  # per step
+    max_factor: float = 2.0
+    phase: str = "calibrate"
+    ratio: float = 0.0  # elastic CMOD / deflection (secant at calibration end), -
+    rate: float = 0.0  # target opening per step, m
+
+    def __post_init__(self):
+        if not self.increment > 0:
+            raise InputError(f"CMOD control needs a load-point increment > 0 m per step "
+                             f"(got {self.increment})")
+        if not self.gain > 0:
+            raise InputError(f"CMOD control gain must be > 0 per step (got {self.gain})")
+
+    def target(self, step: int) -> float:
+        """Target opening at ``step``, m (0 while calibrating)."""
+        return self.rate * step
+
+    def next_increment(self, cmod: float, deflection: float, step: int) -> float:
+        """Load-point increment per step for the next chunk, m (positive: downwards).
+
+        Parameters
+        ----------
+        cmod : float
+            Measured crack-mouth opening, m.
+        deflection : float
+            Measured load-point deflection, m (downwards positive).
+        step : int
+            Steps run so far.
+        """
+        if self.phase == "calibrate":
+            if step < self.calibration_steps:
+                return self.increment
+            if not (deflection > 0 and cmod > 0):
+                raise InputError(f"CMOD control: the notch mouth did not open while the "
+                                 f"beam was loaded (CMOD {cmod:.3g} m at deflection "
+                                 f"{deflection:.3g} m after {step} steps); check the "
+                                 "notch and the specimen.cell")
+            self.ratio = cmod / deflection
+            self.rate = self.ratio * self.increment
+            self.phase = "control"
+        increment = self.increment + self.gain * (self.target(step) - cmod) / self.ratio
+        limit = self.max_factor * self.increment
+        return min(max(increment, -limit), limit)
+
+    def state(self) -> dict:
+        return {"phase": self.phase, "ratio": self.ratio, "rate": self.rate}
+
+    def restore(self, data: dict) -> None:
+        self.phase = str(data["phase"])
+        self.ratio = float(data["ratio"])
+        self.rate = float(data["rate"])

@@ -62,6 +62,10 @@ class Setup:
     force_section: tuple | None = None
     #: boundary group index per role ("load", "shear", "tension", ...)
     groups: dict = field(default_factory=dict)
+    #: opening gauges: name -> (nodes on one side, nodes on the other, unit direction);
+    #: the gauge reads the mean displacement of the second group minus that of the
+    #: first along the direction, m (bending: "cmod", the crack-mouth opening)
+    gauges: dict = field(default_factory=dict)
 
 
 def face_nodes(position: np.ndarray, axis: int, value: float, tolerance: float) -> np.ndarray:
@@ -176,6 +180,7 @@ def rotate_setup(setup: Setup, matrix: np.ndarray) -> Setup:
     setup.lateral = [(lo, hi, matrix @ n, w) for lo, hi, n, w in setup.lateral]
     setup.force_groups = {k: (nodes, matrix @ d) for k, (nodes, d) in
                           setup.force_groups.items()}
+    setup.gauges = {k: (a, b, matrix @ d) for k, (a, b, d) in setup.gauges.items()}
     if setup.force_section is not None:
         point, normal, area = setup.force_section
         setup.force_section = (matrix @ point, matrix @ normal, area)

@@ -6,7 +6,11 @@ held), so the beam turns freely over its supports as on the thesis's rollers; a 
 of nodes held over +-1.5 g acted as a clamp (elastic slope 26 % above Timoshenko's at
 D = 10 g, tests/lattice/test_bending_elastic.py). The load is the top-face nodes within
 1.5 g of mid-span, moved down by one increment per step (displacement control, smooth:
-only the vertical imposed), like a narrow loading platen.
+only the vertical imposed), like a narrow loading platen; under ``loading.control =
+"cmod"`` the runner sets that increment so that the crack-mouth opening follows a
+constant rate (:class:`mesolab.loading.control.OpeningControl`). The CMOD gauge is the
+bottom-face nodes within ``CMOD_REACH`` g outside each edge of the notch mouth: CMOD is
+the mean horizontal displacement of the right group minus that of the left one.
 
 Nooru-Mohamed (Fig. 5.9, after [111]): the bottom face is held vertically (horizontal
 free); the top face moves vertically as one platen (horizontal free): during the shear
@@ -37,6 +41,10 @@ GROUP_HALF_WIDTH = 1.5
 SUPPORT_HALF_WIDTH = 0.0
 #: half-width of the bending load group, in cells g
 LOAD_HALF_WIDTH = 1.5
+#: reach of each CMOD gauge group beyond its notch edge along the bottom face, in cells
+#: g: a clip gauge spans the notch mouth a little beyond its edges; 1.5 g takes one or
+#: two bottom-face nodes a side on the box mesh (whose face nodes are about g apart)
+CMOD_REACH = 1.5
 
 
 def _nearest_group(position, nodes, x, half):
@@ -71,7 +79,15 @@ def bending_setup(position: np.ndarray, size, increment: float, cell: float, loa
     left = _nearest_group(position, bottom, dims["overhang"], support)
     right = _nearest_group(position, bottom, dims["overhang"] + dims["span"], support)
     load = _nearest_group(position, top, size[0] / 2, LOAD_HALF_WIDTH * cell)
-    for name, nodes in (("left support", left), ("right support", right), ("load", load)):
+    # CMOD gauge: bottom-face nodes just outside the notch mouth, left and right
+    mouth = (size[0] - dims["notch_width"]) / 2, (size[0] + dims["notch_width"]) / 2
+    reach = CMOD_REACH * cell
+    x = position[bottom, 0]
+    mouth_left = bottom[(x <= mouth[0]) & (x >= mouth[0] - reach)]
+    mouth_right = bottom[(x >= mouth[1]) & (x <= mouth[1] + reach)]
+    for name, nodes in (("left support", left), ("right support", right), ("load", load),
+                        ("CMOD gauge left of the notch", mouth_left),
+                        ("CMOD gauge right of the notch", mouth_right)):
         if len(nodes) == 0:
             raise InputError(f"no nodes found for the {name} of the bending test; use a "
                              f"finer specimen.cell (got {cell})")
@@ -95,7 +111,8 @@ def bending_setup(position: np.ndarray, size, increment: float, cell: float, loa
                  force_section=(section, normal,
                                 _section_area(size, dimension, dims["depth"],
                                               dims["thickness"])),
-                 groups={"load": load_group})
+                 groups={"load": load_group},
+                 gauges={"cmod": (mouth_left, mouth_right, np.eye(dimension)[0])})
 
 
 def nooru_mohamed_setup(position: np.ndarray, size, increment: float, cell: float,
