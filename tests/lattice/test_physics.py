@@ -7,7 +7,7 @@ from lattice_helpers import make_lattice
 from scipy.spatial.transform import Rotation
 
 from mesolab.analysis.stress import SpecimenGauge
-from mesolab.lattice import model
+from mesolab.lattice import threads as lattice_threads
 from mesolab.lattice.material import Material
 from mesolab.lattice.model import ROTATION, Boundary
 
@@ -178,7 +178,7 @@ def test_regular_lattice_of_rods_has_poisson_ratio_one_third():
 @pytest.mark.parametrize("dimension", [2, 3])
 def test_results_do_not_depend_on_thread_count(dimension, monkeypatch):
     # this lattice is small enough to be run on one thread whatever Numba is given
-    monkeypatch.setattr(model, "SERIAL_BELOW_ELEMENTS", 0)
+    monkeypatch.setattr(lattice_threads, "SERIAL_BELOW_ELEMENTS", 0)
     results = []
     for threads in (1, 2):
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -189,21 +189,6 @@ def test_results_do_not_depend_on_thread_count(dimension, monkeypatch):
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][1], results[1][1])
     assert (results[0][1] >= 0).any()
-
-
-def test_small_lattices_run_on_one_thread_and_the_count_is_restored():
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("numba has a single thread here")
-    numba.set_num_threads(2)
-    with model.threads_for(model.SERIAL_BELOW_ELEMENTS - 1):
-        assert numba.get_num_threads() == 1
-    assert numba.get_num_threads() == 2
-    with model.threads_for(model.SERIAL_BELOW_ELEMENTS):
-        assert numba.get_num_threads() == 2
-    with pytest.raises(RuntimeError), model.threads_for(10):
-        raise RuntimeError  # an error inside still restores the count
-    assert numba.get_num_threads() == 2
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
 
 def test_tension_is_elastic_then_brittle():

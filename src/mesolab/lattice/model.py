@@ -7,46 +7,19 @@ compiled code, so recorders cost nothing between their calls.
 
 from __future__ import annotations
 
-import contextlib
+import time
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from mesolab.errors import InputError
 from mesolab.lattice import _kernels2d
 from mesolab.lattice.material import Material, material_table
 from mesolab.lattice.state import LatticeState
+from mesolab.lattice.threads import ThreadChooser, use_threads
 
 ALONG_AXIS, FULL_VECTOR, ROTATION = (_kernels2d.ALONG_AXIS, _kernels2d.FULL_VECTOR,
                                      _kernels2d.ROTATION)
-
-#: Lattices with fewer elements (beams + flexural-torsional springs) are advanced on one
-#: thread. A step forks and joins the threads once a pass; a small lattice's pass lasts
-#: microseconds, so a second thread gains little on an idle machine and loses heavily on
-#: a busy one, where a descheduled thread holds up every join. Measured on 2 cores with
-#: two other one-thread jobs running: 5 x 5 cm three-phase specimen (g = 2 mm, 2 262
-#: beams, 25 000 steps) 7.3 s on one thread, 18.5 s on two (13.8 s with
-#: OMP_WAIT_POLICY=PASSIVE); one quick verify on shared cores ran that very scenario
-#: twice, in 2.3 s and 26.5 s. Results do not depend on the thread count (gather
-#: kernels), only the time.
-SERIAL_BELOW_ELEMENTS = 20_000
-
-
-@contextlib.contextmanager
-def threads_for(elements: int):
-    """Run the enclosed kernels on one thread when ``elements`` is below
-    :data:`SERIAL_BELOW_ELEMENTS`; otherwise on the threads Numba has been given."""
-    previous = numba.get_num_threads()
-    if elements >= SERIAL_BELOW_ELEMENTS or previous == 1:
-        yield
-        return
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(previous)
-
 
 @dataclass
 class Boundary:
@@ -139,6 +112,7 @@ class Lattice:
         self.table = material_table(self.materials)
         self.boundary = boundary
         self.fracture = bool(fracture)
+        self.threads = ThreadChooser(state.n_beams + state.n_springs)
         self.nonlocal_args: tuple = ()
         if nonlocal_ is not None:
             from mesolab.lattice.nonlocal_ import build_neighbours
@@ -159,8 +133,13 @@ class Lattice:
         group = tuple(np.ascontiguousarray(getattr(b, k), dtype=float_type) for k in
                       ("vector", "axis", "centre", "angle"))
         table = self.table.astype(float_type)
-        with threads_for(s.n_beams + s.n_springs):
+        # the thread count is chosen by timing (mesolab.lattice.threads); results do not
+        # depend on it
+        threads = self.threads.choose()
+        started = time.perf_counter()
+        with use_threads(threads):
             self._run(n_steps, table, group)
+        self.threads.record(threads, time.perf_counter() - started, n_steps)
         s.step += n_steps
 
     def _run(self, n_steps: int, table: np.ndarray, group: tuple) -> None:
