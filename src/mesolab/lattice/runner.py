@@ -69,6 +69,13 @@ NM_STOP_MIN_ROWS = 3
 BENDING_CMOD_CHUNK = 10
 BENDING_CMOD_TIME_STEPS_PER_CELL = 160
 BENDING_CMOD_CALIBRATION_STEPS_PER_CELL = 40
+#: the controller low-passes the CMOD over this many steps per cell of the span (an
+#: exponential mean; 2 400 steps on the 80 mm beam, more than one swing of the cracked
+#: beam): unfiltered, the ringing after the crack's run drove the increment from clip to
+#: clip and grew (80 mm, verify quick: force -6.9 to 14.5 kN, CMOD 66-279 um over 110 000
+#: steps after the snap; with the load point held still instead it decays, 5.1-10.0 kN
+#: over the first 4 000 steps, 6.9-8.8 kN 36 000 steps later)
+BENDING_CMOD_FILTER_STEPS_PER_CELL = 40
 #: under CMOD control the force-fall stop rule judges this many steps per cell g of the
 #: span (whole rows, at least NM_STOP_MIN_ROWS): more than one swing of the cracked beam
 #: (about 1 800 steps at 60 cells, see above)
@@ -172,7 +179,8 @@ class LatticeRun:
             self.opening = OpeningControl(
                 self.increment,
                 int(np.ceil(BENDING_CMOD_CALIBRATION_STEPS_PER_CELL * cells)),
-                gain=1.0 / (BENDING_CMOD_TIME_STEPS_PER_CELL * cells))
+                gain=1.0 / (BENDING_CMOD_TIME_STEPS_PER_CELL * cells),
+                filter_steps=BENDING_CMOD_FILTER_STEPS_PER_CELL * cells)
         if self.setup.kind == "nooru_mohamed":
             from mesolab.analysis.forces import mean_modulus
             from mesolab.loading.geometry import nooru_mohamed_dimensions

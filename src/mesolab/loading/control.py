@@ -160,9 +160,11 @@ class OpeningControl:
 
     Control (``phase = "control"``): before each chunk of steps the increment is
 
-        increment + gain * (rate * step - CMOD) / ratio,
+        increment + gain * (rate * (step - filter_steps) - CMOD_f) / ratio,
 
-    clipped to +-``max_factor * increment`` (the boundary never moves faster than
+    where CMOD_f is the opening low-passed over ``filter_steps`` (an exponential mean;
+    0: unfiltered; on a ramp it lags by ``filter_steps`` steps, hence the target's
+    shift), clipped to +-``max_factor * increment`` (the boundary never moves faster than
     ``max_factor`` times the S_critical increment, in either direction; a negative
     increment lifts the load point, which traces a snap-back). The first term is the
     elastic feed-forward, the second a proportional correction whose gain is per step:
@@ -174,7 +176,11 @@ class OpeningControl:
     period of about 550 steps), so the time constant must be long against that delay;
     see ``BENDING_CMOD_TIME_STEPS_PER_CELL`` in :mod:`mesolab.lattice.runner` for the measured values.
     With the clip the steady opening error stays below
-    ``(1 + max_factor) * rate / gain``.
+    ``(1 + max_factor) * rate / gain``. The filter keeps the cracked beam's ringing
+    out of the loop: unfiltered, a swing of the opening larger than
+    ``max_factor * increment * ratio / gain`` drives the increment from clip to clip
+    in step with the swing (a relay at the beam's own period), which pumps the
+    ringing up instead of letting it decay.
     """
 
     increment: float  # m per step, the ordinary (S_critical) load-point increment
@@ -184,6 +190,9 @@ class OpeningControl:
     phase: str = "calibrate"
     ratio: float = 0.0  # elastic CMOD / deflection (secant at calibration end), -
     rate: float = 0.0  # target opening per step, m
+    filter_steps: float = 0.0  # time constant of the opening's low-pass, steps
+    smoothed: float = 0.0  # the low-passed opening, m
+    last_step: int = 0  # step of the last update of ``smoothed``
 
     def __post_init__(self):
         if not self.increment > 0:
@@ -219,14 +228,27 @@ class OpeningControl:
             self.ratio = cmod / deflection
             self.rate = self.ratio * self.increment
             self.phase = "control"
-        increment = self.increment + self.gain * (self.target(step) - cmod) / self.ratio
+            # as if the filter had followed the calibration's ramp all along
+            self.smoothed, self.last_step = cmod - self.rate * self.filter_steps, step
+        if self.filter_steps > 0:
+            weight = 1.0 - np.exp(-(step - self.last_step) / self.filter_steps)
+            self.smoothed += weight * (cmod - self.smoothed)
+        else:
+            self.smoothed = cmod
+        self.last_step = step
+        # the exponential mean of a ramp is the ramp delayed by filter_steps
+        error = self.target(step) - self.rate * self.filter_steps - self.smoothed
+        increment = self.increment + self.gain * error / self.ratio
         limit = self.max_factor * self.increment
         return min(max(increment, -limit), limit)
 
     def state(self) -> dict:
-        return {"phase": self.phase, "ratio": self.ratio, "rate": self.rate}
+        return {"phase": self.phase, "ratio": self.ratio, "rate": self.rate,
+                "smoothed": self.smoothed, "last_step": self.last_step}
 
     def restore(self, data: dict) -> None:
         self.phase = str(data["phase"])
         self.ratio = float(data["ratio"])
         self.rate = float(data["rate"])
+        self.smoothed = float(data["smoothed"])
+        self.last_step = int(data["last_step"])
