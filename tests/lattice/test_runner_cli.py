@@ -128,6 +128,44 @@ def test_resume_after_interruption_gives_the_same_result(finished, tmp_path, mon
     assert a["peak_stress"] == b["peak_stress"] and a["steps"] == b["steps"]
 
 
+def _interrupt_after_a_kernel(monkeypatch, call):
+    """Ctrl-C arriving while the ``call``-th chunk's kernel runs: Python raises it right
+    after the kernel returns, mid-pass."""
+    import os
+    import signal
+
+    original = Lattice.advance
+    calls = {"n": 0}
+
+    def advance(self, n_steps):
+        original(self, n_steps)
+        calls["n"] += 1
+        if calls["n"] == call:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(Lattice, "advance", advance)
+    return original
+
+
+@pytest.mark.parametrize("deferred", [True, False])
+def test_an_interrupt_mid_pass_is_held_to_the_end_of_the_pass(finished, tmp_path,
+                                                              monkeypatch, deferred):
+    import contextlib
+
+    from mesolab.lattice import runner
+
+    _, scenario, out = finished
+    if not deferred:  # the control: what an undeferred interrupt does to a resume
+        monkeypatch.setattr(runner, "deferred_interrupts", contextlib.nullcontext)
+    original = _interrupt_after_a_kernel(monkeypatch, 25)
+    target = tmp_path / "resumed"
+    assert run(["run", str(scenario), "--out", str(target)]) == 130
+    monkeypatch.setattr(Lattice, "advance", original)
+    assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
+    same = (target / "curve.csv").read_text() == (out / "curve.csv").read_text()
+    assert same == deferred
+
+
 def test_rotated_specimen_gives_the_same_curve(finished, tmp_path):
     _, _, out = finished
     scenario = write_scenario(tmp_path, rotation="rotation = { angle = 30 }")

@@ -96,6 +96,37 @@ class Interrupted(KeyboardInterrupt):
     """Raised by the SIGTERM handler so that a killed run writes its checkpoint."""
 
 
+@contextlib.contextmanager
+def deferred_interrupts():
+    """Hold Ctrl-C (SIGINT) and SIGTERM until the block ends, then raise them.
+
+    One pass of the run loop advances the state, the step count, the curve and the
+    broken-beam list together; an interrupt between two of them (Python raises it at
+    the first bytecode after a compiled kernel returns) would save a checkpoint whose
+    state is ahead of its records, and the resumed run would miss a curve row and the
+    beams broken in that chunk. Deferred to the end of the pass, the interrupt costs at
+    most one chunk of waiting. Outside the main thread signals cannot be handled here
+    and the block runs as it is.
+    """
+    received: list[int] = []
+
+    def hold(signum, frame):
+        received.append(signum)
+
+    try:
+        previous = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not in the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if received:
+        raise Interrupted() if received[0] == signal.SIGTERM else KeyboardInterrupt()
+
+
 def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
     """Check the output folder before anything is written to it."""
     out = Path(out)
@@ -563,26 +594,30 @@ class LatticeRun:
                 chunk = min(chunk, loading.max_steps - self.state.step)
                 if vtk_every:
                     chunk = min(chunk, vtk_every - self.state.step % vtk_every)
-                before = self.state.step
-                self._advance(chunk)
-                row = self._record(before)
-                self._record_forces()
-                bar.update(min(chunk, max(0, expected - bar.n)))
-                bar.set_postfix(stress=f"{self.calibration.stress(row.raw_stress)/1e6:.3g} MPa",
-                                broken=row.broken_beams, refresh=False)
-                if vtk_every and self.state.step % vtk_every == 0:
-                    self.write_vtk()
-                self.wall_time = wall_before + time.perf_counter() - started
-                # a large 3D state takes seconds to save: keep saving under 5 % of the run
-                interval = max(self.scenario.output.checkpoint_seconds, 20.0 * save_seconds)
-                if time.perf_counter() - last_checkpoint > interval:
-                    saving = time.perf_counter()
-                    self.write_tables()
-                    self.save_checkpoint()
-                    last_checkpoint = time.perf_counter()
-                    save_seconds = last_checkpoint - saving
-                reason = self._should_stop()
-                self.write_strain_map(before, final=reason is not None)  # strain maps
+                with deferred_interrupts():  # a pass is one consistent unit
+                    before = self.state.step
+                    self._advance(chunk)
+                    row = self._record(before)
+                    self._record_forces()
+                    bar.update(min(chunk, max(0, expected - bar.n)))
+                    bar.set_postfix(
+                        stress=f"{self.calibration.stress(row.raw_stress) / 1e6:.3g} MPa",
+                        broken=row.broken_beams, refresh=False)
+                    if vtk_every and self.state.step % vtk_every == 0:
+                        self.write_vtk()
+                    self.wall_time = wall_before + time.perf_counter() - started
+                    # a large 3D state takes seconds to save: keep saving under 5 % of
+                    # the run
+                    interval = max(self.scenario.output.checkpoint_seconds,
+                                   20.0 * save_seconds)
+                    if time.perf_counter() - last_checkpoint > interval:
+                        saving = time.perf_counter()
+                        self.write_tables()
+                        self.save_checkpoint()
+                        last_checkpoint = time.perf_counter()
+                        save_seconds = last_checkpoint - saving
+                    reason = self._should_stop()
+                    self.write_strain_map(before, final=reason is not None)  # strain maps
         except KeyboardInterrupt:
             self.wall_time = wall_before + time.perf_counter() - started
             self.write_tables()
