@@ -483,6 +483,11 @@ def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
         "phases": {"preset": "three-phase"},
         "aggregates": {"grading": "fig5.17", "fraction": 0.4, "d_min": d_range[0],
                        "d_max": d_range[1], "seed": seed},
+        # load-point (deflection) control, as the thesis's load-deflection curves. CMOD
+        # control (loading.control = "cmod") was tried for the brittleness: both quick
+        # beams snap back under it too (the crack runs at the peak, load point back by
+        # 30 % / 18 % of the deflection at peak at D = 80 / 160 mm) and the D = 80 mm
+        # run took 8x the steps; docs/verification.md
         "loading": {"test": "three_point_bending", "depth": depth, "thickness": 0.04,
                     "max_deflection": depth / 250, "stop_at_fraction_of_peak": 0.4},
         "output": {"every": 200, "vtk_every": 0},
@@ -492,14 +497,17 @@ def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
 def case_bending(out: Path, quick: bool) -> dict:
     cell = 0.004 if quick else 0.002
     # D = 40 mm at g = 4 mm is 10 cells deep with a one-cell notch: no peak by D/250,
-    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (3 min)
+    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (5 min)
     depths = (0.08, 0.16)
     d_range = (0.004, 0.008) if quick else (0.002, 0.008)
     runs = [run_scenario(bending(d, cell, d_range=d_range), out / f"D{d * 1e3:.0f}mm")
             for d in depths]
-    rows, brittleness = [], []
+    rows, brittleness, work_ratio = [], [], []
     for d, r in zip(depths, runs, strict=True):
         curve = r["_curve"]
+        # the thesis's ductility (Sect. 5.1), on the force-deflection curve: the work of
+        # the load after the peak (to the run's stop) over the work before it
+        work_ratio.append(energy_ductility(r))
         peak = int(np.argmax(curve[:, 2]))
         after = np.flatnonzero(curve[peak:, 2] < 0.7 * curve[peak, 2])
         drop = (curve[peak + after[0], 1] - curve[peak, 1]) / curve[peak, 1] if len(
@@ -512,11 +520,19 @@ def case_bending(out: Path, quick: bool) -> dict:
                                         / 2) < 0.25 * d))
         span = 3 * d  # bending(): the default span
         nominal = 1.5 * r["peak_force"] * span / (0.04 * d**2)
-        rows.append(f"D = {d * 1e3:.0f} mm: peak force {r['peak_force'] / 1e3:.2f} kN "
+        rows.append(f"D = {d * 1e3:.0f} mm ({r['control']} control): peak force "
+                    f"{r['peak_force'] / 1e3:.2f} kN "
                     f"(sigma_N = 1.5 F S / (b D^2) = {nominal / 1e6:.1f} MPa) at "
-                    f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm; post-peak "
-                    f"deflection to 70 % of peak / deflection at peak {drop:.2f}; first "
-                    f"broken beams at the notch: {from_notch}")
+                    f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm, CMOD "
+                    f"{r['cmod_at_peak'] * 1e3:.3f} mm; post/pre-peak work "
+                    f"{work_ratio[-1]:.3f}; post-peak deflection to 70 % of peak / "
+                    f"deflection at peak {drop:.3f}; "
+                    + (f"snap-back: {r['snap_back']} (lowest post-peak deflection "
+                       f"{r['min_post_peak_deflection'] * 1e3:.3f} mm); "
+                       if r["control"] == "cmod" else "")
+                    + f"stop: {r['stop_reason']} at deflection {curve[-1, 1] * 1e3:.3f} "
+                    f"mm, {curve[-1, 2] / 1e3:.2f} kN; first broken beams at the notch: "
+                    f"{from_notch}")
         r["_from_notch"] = from_notch
     ratio = runs[1]["peak_force"] / runs[0]["peak_force"]
     thesis_ratio = THESIS_BENDING_FORCE[1] / THESIS_BENDING_FORCE[0]
@@ -530,9 +546,13 @@ def case_bending(out: Path, quick: bool) -> dict:
               (f"peak force ratio D = 160 / 80 mm within 20 % of the thesis's "
                f"{thesis_ratio:.1f} (Sect. 5.7; {ratio:.2f})",
                abs(ratio / thesis_ratio - 1.0) < 0.2),
-              ("the larger beam more brittle: a shorter post-peak deflection to 70 % of "
-               "its peak, relative to its deflection at peak (Sect. 5.7)",
-               brittleness[1] < brittleness[0])]
+              # brittle = the inverse of the thesis's ductility (Sect. 5.1); the former
+              # measure here (post-peak deflection to 70 % of the peak over the
+              # deflection at peak) is 0.02-0.03 for both snapping beams, below what
+              # the record resolves, so it is shown but not judged
+              ("the larger beam more brittle: a smaller post- over pre-peak work of the "
+               "load (the thesis's ductility, Sect. 5.1, 5.7)",
+               work_ratio[1] < work_ratio[0])]
     if not quick:
         checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7)",
                        all(abs(r["peak_force"] - f) < 0.3 * f
