@@ -198,3 +198,25 @@ def test_energy_ductility_is_post_over_pre_peak_energy():
     # a run that ends above half its peak has not shown its post-peak energy
     summary = _summary(strain[:3], np.array([0.0, 3e6, 2e6]), 30e9, np.zeros(3))
     assert np.isnan(verify.energy_ductility(summary))
+
+
+def test_resume_runs_afresh_a_checkpoint_another_version_wrote(tmp_path):
+    import json
+
+    out = tmp_path / "run"
+    first = verify.run_scenario(_small(), out)
+    (out / "summary.json").unlink()  # as if interrupted, by an older mesolab
+    with np.load(out / "checkpoint.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["meta"]))
+    echo = meta["scenario"]
+    meta["scenario"] = echo.replace('"loading": {', '"loading": {"old": 1, ')
+    assert meta["scenario"] != echo
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(out / "checkpoint.npz", **arrays)
+    verify._RESUME.update(active=True, reused=0)
+    try:
+        again = verify.run_scenario(_small(), out)
+    finally:
+        verify._RESUME.update(active=False, reused=0)
+    np.testing.assert_array_equal(again["_curve"], first["_curve"])

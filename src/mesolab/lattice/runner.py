@@ -334,6 +334,19 @@ class LatticeRun:
             "opening": self.opening.state() if self.opening else None}))
         save_npz(self.out / "checkpoint.npz", arrays)
 
+    def checkpoint_matches(self) -> bool:
+        """Whether ``checkpoint.npz`` in the output folder can be resumed by this run:
+        written for the same scenario (its echo) with the same record layout."""
+        try:
+            with np.load(self.out / "checkpoint.npz") as data:
+                meta = json.loads(str(data["meta"]))
+                width = data["force_rows"].shape[1] if "force_rows" in data.files else 1
+        except (OSError, KeyError, ValueError):
+            return False
+        expected = len(FORCE_HEADERS.get(self.setup.kind, ())) or 1
+        return meta.get("scenario") == self._echo() and (width == expected
+                                                         or not self.meters)
+
     def load_checkpoint(self) -> None:
         with np.load(self.out / "checkpoint.npz") as data:
             arrays = {k: data[k] for k in data.files}

@@ -106,6 +106,12 @@ def run_scenario(data: dict, out: Path) -> dict:
         specimen, materials, phase = materials_and_phases(scenario)
         run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
                          specimen=specimen)
+        if resume and not run.checkpoint_matches():
+            # written by another mesolab version (its scenario echo or its record layout
+            # differs): it cannot be continued exactly, so the scenario runs afresh
+            print(f"mesolab verify: {out / 'checkpoint.npz'} is another version's; running "
+                  "it afresh", flush=True)
+            resume = False
         summary = run.run(resume=resume)
     _TALLY["runs"] += 1
     _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
