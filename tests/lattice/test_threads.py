@@ -42,10 +42,16 @@ def test_the_faster_count_is_kept_and_the_other_tried_now_and_then(two_threads):
     # idle machine: two threads twice as fast
     chosen = _drive(chooser, lambda t: 1e-3 / t, 100)
     assert chosen[:3] == [2, 1, 2]  # untimed first call, then one try of each
-    assert chosen[3:].count(1) == pytest.approx(10, abs=1)  # only the probes
+    # only the probes, every 10 x (2 ms / 1 ms) = 20 calls
+    assert chosen[3:].count(1) == pytest.approx(97 / 20, abs=1)
     # the machine gets busy: two threads become 2.5x slower than one
     chosen = _drive(chooser, lambda t: 1e-3 if t == 1 else 2.5e-3, 100)
-    assert chosen[-50:].count(2) <= 6  # followed within a probe or two
+    assert chosen[-50:].count(2) <= 3  # followed within a probe or two
+    # a far slower other count is tried far less often: the tries cost ~1/probe_every
+    chosen = _drive(chooser, lambda t: 1e-3 if t == 1 else 30e-3, 600)
+    tries = chosen[-500:].count(2)
+    assert 1 <= tries <= 3
+    assert tries * 30e-3 / (500 * 1e-3) < 0.2
 
 
 @needs_two

@@ -47,15 +47,18 @@ class ThreadChooser:
     (``--threads`` sets that). Below :data:`SERIAL_BELOW_ELEMENTS` elements it is one.
     Otherwise: the first call is not timed (it may compile the kernels); the next two
     try each candidate once; after that the candidate with the smaller running mean of
-    seconds per step runs, and every ``probe_every``-th call runs the other one, whose
-    mean the new time then updates (weight ``smoothing``).
+    seconds per step runs, and the other one runs once every ``probe_every`` calls
+    times the ratio of the two means (so a try never costs more than about
+    1/``probe_every`` of the run, however much slower the other count is); the new time
+    updates that count's mean (weight ``smoothing``).
 
     Parameters
     ----------
     elements : int
         Beams + springs of the lattice.
     probe_every : int
-        Calls between two tries of the slower candidate (a try costs at most one chunk).
+        Calls between two tries of the slower candidate when the two are about as fast
+        (more when the other is slower, in proportion).
     smoothing : float
         Weight of a new time in a candidate's running mean, in (0, 1].
     """
@@ -66,6 +69,8 @@ class ThreadChooser:
     calls: int = 0
     #: running mean of seconds per step, by thread count
     mean: dict[int, float] = field(default_factory=dict)
+    #: calls since the slower count was last tried
+    since_probe: int = 0
 
     def choose(self) -> int:
         available = numba.get_num_threads()
@@ -78,8 +83,11 @@ class ThreadChooser:
         if untried:
             return untried[0]
         best = min(candidates, key=lambda c: self.mean[c])
-        if self.calls % self.probe_every == 0:
-            return candidates[1] if best == candidates[0] else candidates[0]
+        other = candidates[1] if best == candidates[0] else candidates[0]
+        self.since_probe += 1
+        if self.since_probe >= self.probe_every * self.mean[other] / self.mean[best]:
+            self.since_probe = 0
+            return other
         return best
 
     def record(self, threads: int, seconds: float, steps: int) -> None:
