@@ -32,8 +32,9 @@ THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (about 50 min on 2 shared "
-                             "cores; the full suite takes hours)")
+                        help="smaller specimens, coarser g, fewer seeds (about 9 min on 2 "
+                             "idle cores with --jobs 2, 13 min with one job; the full suite "
+                             "takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
     parser.add_argument("--only", default=None, metavar="CASES",
@@ -44,10 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a report already in --out")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
-                        help="run up to N cases at once, in separate processes, sharing "
-                             "the Numba threads among them (default 1; most runs are "
-                             "small enough for one thread, so 2 on 2 cores nearly halves "
-                             "the time)")
+                        help="run up to N cases at once, in separate processes (default "
+                             "1; most runs are small enough for one thread, so use 2 on 2 "
+                             "cores)")
 
 
 def _toml_value(value) -> str:
@@ -1039,7 +1039,7 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
 
 def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections: dict,
                   report) -> None:
-    """Cases in ``jobs`` worker processes, each with its share of the Numba threads.
+    """Cases in ``jobs`` worker processes, each free to use all the Numba threads.
 
     Spawned, not forked: a forked child of a process whose OpenMP threads have run can
     hang. On Ctrl-C the workers (same process group) get the interrupt too and save
@@ -1050,7 +1050,10 @@ def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections:
 
     import numba
 
-    threads = max(1, numba.get_num_threads() // jobs)
+    # every worker may use all the threads: its lattices' ThreadChooser
+    # (mesolab.lattice.threads) falls back to one thread while the other workers hold
+    # the cores and takes them all once it runs alone (the suite's last, 3D case)
+    threads = numba.get_num_threads()
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         pending = {pool.submit(run_case, CASES[name], out, name, quick,
