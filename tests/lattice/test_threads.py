@@ -69,3 +69,12 @@ def test_use_threads_restores_the_count_even_after_an_error(two_threads):
     with pytest.raises(RuntimeError), use_threads(1):
         raise RuntimeError
     assert numba.get_num_threads() == 2
+
+
+@needs_two
+def test_a_fixed_count_is_used_as_given_up_to_numbas(two_threads):
+    # for benchmarks: the count asked for, whatever the size and the timings
+    chooser = ThreadChooser(10, fixed=2)
+    assert set(_drive(chooser, lambda t: 1.0 if t == 2 else 0.1, 10)) == {2}
+    assert ThreadChooser(10, fixed=5).choose() == 2
+    assert ThreadChooser(10 * SERIAL_BELOW_ELEMENTS, fixed=1).choose() == 1

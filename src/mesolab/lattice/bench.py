@@ -41,10 +41,13 @@ def measure_steps(lattice: Lattice, steps: int, threads: int | None = None) -> f
     """Seconds per step over ``steps`` steps (after a compiling warm-up step)."""
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    # the count asked for, not the one the run's thread chooser would pick
+    previous, lattice.threads.fixed = lattice.threads.fixed, numba.get_num_threads()
     lattice.advance(1)
     start = time.perf_counter()
     lattice.advance(steps)
     elapsed = (time.perf_counter() - start) / steps
+    lattice.threads.fixed = previous
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     return elapsed
 

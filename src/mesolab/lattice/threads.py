@@ -71,9 +71,13 @@ class ThreadChooser:
     mean: dict[int, float] = field(default_factory=dict)
     #: calls since the slower count was last tried
     since_probe: int = 0
+    #: a fixed count (at most Numba's), for benchmarks that measure a given count
+    fixed: int | None = None
 
     def choose(self) -> int:
         available = numba.get_num_threads()
+        if self.fixed is not None:
+            return max(1, min(self.fixed, available))
         if available <= 1 or self.elements < SERIAL_BELOW_ELEMENTS:
             return 1
         candidates = (1, available)
