@@ -151,19 +151,42 @@ def _interrupt_after_a_kernel(monkeypatch, call):
 def test_an_interrupt_mid_pass_is_held_to_the_end_of_the_pass(finished, tmp_path,
                                                               monkeypatch, deferred):
     import contextlib
+    import signal
 
     from mesolab.lattice import runner
 
     _, scenario, out = finished
     if not deferred:  # the control: what an undeferred interrupt does to a resume
         monkeypatch.setattr(runner, "deferred_interrupts", contextlib.nullcontext)
-    original = _interrupt_after_a_kernel(monkeypatch, 25)
-    target = tmp_path / "resumed"
-    assert run(["run", str(scenario), "--out", str(target)]) == 130
-    monkeypatch.setattr(Lattice, "advance", original)
-    assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
+    # Ctrl-C as in a terminal, even where this test process was started in the
+    # background by a script and so ignores SIGINT
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        original = _interrupt_after_a_kernel(monkeypatch, 25)
+        target = tmp_path / "resumed"
+        assert run(["run", str(scenario), "--out", str(target)]) == 130
+        monkeypatch.setattr(Lattice, "advance", original)
+        assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
+    finally:
+        signal.signal(signal.SIGINT, previous)
     same = (target / "curve.csv").read_text() == (out / "curve.csv").read_text()
     assert same == deferred
+
+
+def test_an_ignored_sigint_stays_ignored_while_a_pass_runs():
+    # a background job started by a script ignores SIGINT; holding it must not undo that
+    import signal
+
+    from mesolab.lattice.runner import deferred_interrupts
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with deferred_interrupts():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGTERM) is not signal.SIG_IGN
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_rotated_specimen_gives_the_same_curve(finished, tmp_path):

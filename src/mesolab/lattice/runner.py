@@ -105,8 +105,9 @@ def deferred_interrupts():
     the first bytecode after a compiled kernel returns) would save a checkpoint whose
     state is ahead of its records, and the resumed run would miss a curve row and the
     beams broken in that chunk. Deferred to the end of the pass, the interrupt costs at
-    most one chunk of waiting. Outside the main thread signals cannot be handled here
-    and the block runs as it is.
+    most one chunk of waiting. A signal the process ignores (a background job started by
+    a script ignores SIGINT) stays ignored. Outside the main thread signals cannot be
+    handled here and the block runs as it is.
     """
     received: list[int] = []
 
@@ -114,7 +115,8 @@ def deferred_interrupts():
         received.append(signum)
 
     try:
-        previous = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)}
+        previous = {sig: signal.signal(sig, hold) for sig in (signal.SIGINT, signal.SIGTERM)
+                    if signal.getsignal(sig) is not signal.SIG_IGN}
     except ValueError:  # not in the main thread
         yield
         return
