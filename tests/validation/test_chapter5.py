@@ -41,4 +41,8 @@ def test_bending_small_beam_cracks_from_the_notch(tmp_path):
     summary = verify.run_scenario(verify.bending(0.04, 0.004), tmp_path / "beam")
     assert summary["peak_force"] > 0
     result_rows = summary["_curve"]
-    assert result_rows.shape[1] == 3
+    assert result_rows.shape[1] == 4  # step, deflection, force, cmod
+    # the notch mouth opens as the beam is bent: CMOD grows with the deflection
+    elastic = result_rows[1: max(3, len(result_rows) // 4)]
+    assert (elastic[:, 3] > 0).all()
+    assert summary["cmod_at_peak"] > elastic[-1, 3]
