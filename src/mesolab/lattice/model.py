@@ -21,6 +21,7 @@ from mesolab.lattice.threads import ThreadChooser, use_threads
 ALONG_AXIS, FULL_VECTOR, ROTATION = (_kernels2d.ALONG_AXIS, _kernels2d.FULL_VECTOR,
                                      _kernels2d.ROTATION)
 
+
 @dataclass
 class Boundary:
     """Groups of constrained nodes and what each group does every step.

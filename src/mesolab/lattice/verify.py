@@ -503,7 +503,7 @@ def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
 def case_bending(out: Path, quick: bool) -> dict:
     cell = 0.004 if quick else 0.002
     # D = 40 mm at g = 4 mm is 10 cells deep with a one-cell notch: no peak by D/250,
-    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (5 min)
+    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (2-3 min)
     depths = (0.08, 0.16)
     d_range = (0.004, 0.008) if quick else (0.002, 0.008)
     runs = [run_scenario(bending(d, cell, d_range=d_range), out / f"D{d * 1e3:.0f}mm")
