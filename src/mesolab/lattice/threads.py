@@ -21,8 +21,12 @@ from dataclasses import dataclass, field
 import numba
 
 #: Lattices with fewer elements (beams + flexural-torsional springs) always run on one
-#: thread: a pass lasts microseconds and a second thread has nothing to gain.
-SERIAL_BELOW_ELEMENTS = 20_000
+#: thread: a step lasts a few tens of microseconds, so chunk timings are noise. Above
+#: it the chooser decides; on this project's 2 idle cores two threads were faster at
+#: every size measured (2D, g = 1 mm, 1 vs 2 threads, us per step: 3 100 elements 57.8 vs
+#: 38.5, 6 239: 77.7 vs 49.8, 12 254: 148.7 vs 84.1, 24 166: 320 vs 163, 47 932: 582 vs
+#: 307), so no larger threshold is right on an idle machine.
+SERIAL_BELOW_ELEMENTS = 1_000
 
 
 @contextlib.contextmanager
