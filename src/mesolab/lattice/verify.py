@@ -32,9 +32,8 @@ THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (about 9 min on 2 "
-                             "idle cores with --jobs 2, 13 min with one job; the full suite "
-                             "takes hours)")
+                        help="smaller specimens, coarser g, fewer seeds (about 7 min on 2 "
+                             "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
     parser.add_argument("--only", default=None, metavar="CASES",
@@ -46,8 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="replace a report already in --out")
     parser.add_argument("--jobs", type=int, default=1, metavar="N",
                         help="run up to N cases at once, in separate processes (default "
-                             "1; most runs are small enough for one thread, so use 2 on 2 "
-                             "cores)")
+                             "1: each run then takes the threads when they are faster, "
+                             "which on 2 cores was the quicker way)")
 
 
 def _toml_value(value) -> str:
