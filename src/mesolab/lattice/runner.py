@@ -520,15 +520,14 @@ class LatticeRun:
         from mesolab.loading.geometry import bending_dimensions
 
         loading = self.scenario.loading
-        limit = loading.max_cmod or BENDING_MAX_CMOD_RATIO * bending_dimensions(
-            loading)["depth"]
+        dims = bending_dimensions(loading)
+        limit = loading.max_cmod or BENDING_MAX_CMOD_RATIO * dims["depth"]
         if rows[-1, 3] >= limit:
             return "max_cmod"
         if loading.max_deflection is not None and rows[-1, 1] >= loading.max_deflection:
             return "max_deflection"
-        cells = bending_dimensions(loading)["span"] / self.scenario.specimen.cell
-        window = max(NM_STOP_MIN_ROWS, int(np.ceil(BENDING_CMOD_STOP_STEPS_PER_CELL * cells
-                                                   / self.scenario.output.every)))
+        cells = dims["span"] / self.scenario.specimen.cell
+        window = self._window_rows(BENDING_CMOD_STOP_STEPS_PER_CELL * cells)
         if broken > 0 and fallen_below(rows[:, 2], loading.stop_at_fraction_of_peak,
                                        window):
             return "force_below_fraction_of_peak"
@@ -541,7 +540,10 @@ class LatticeRun:
         """Rows over which the Nooru-Mohamed stop rules judge a force (see
         NM_STOP_WINDOW_STEPS_PER_CELL)."""
         cells = self.setup.gauge_length / self.scenario.specimen.cell
-        steps = NM_STOP_WINDOW_STEPS_PER_CELL * cells
+        return self._window_rows(NM_STOP_WINDOW_STEPS_PER_CELL * cells)
+
+    def _window_rows(self, steps: float) -> int:
+        """Whole recorded rows spanning ``steps`` steps, at least NM_STOP_MIN_ROWS."""
         return max(NM_STOP_MIN_ROWS, int(np.ceil(steps / self.scenario.output.every)))
 
     def _should_stop_nm(self, rows: np.ndarray, broken: int) -> str | None:

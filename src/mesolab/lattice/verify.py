@@ -174,13 +174,13 @@ def energy_ductility(summary: dict, fraction: float = 0.5) -> float:
     peak = int(np.argmax(stress))
     if not strain[peak] > 0 or stress[-1] >= fraction * stress[peak]:
         return float("nan")
+    before = _area(strain[:peak + 1], stress[:peak + 1])
+    return _area(strain[peak:], stress[peak:]) / before if before > 0 else float("nan")
 
-    def work(a: int, b: int) -> float:
-        return float(np.sum(0.5 * (stress[a + 1:b + 1] + stress[a:b])
-                            * np.diff(strain[a:b + 1])))
 
-    before = work(0, peak)
-    return work(peak, len(stress) - 1) / before if before > 0 else float("nan")
+def _area(strain: np.ndarray, stress: np.ndarray) -> float:
+    """Trapezoidal area under a recorded curve (Pa for a stress-strain curve)."""
+    return float(np.sum(0.5 * (stress[1:] + stress[:-1]) * np.diff(strain)))
 
 
 def nonlinearity(summary: dict, detail: bool = False):
@@ -233,9 +233,7 @@ def work_of_fracture(summary: dict, length: float) -> float:
         Gauge length of the strain, m (the specimen's side along the load).
     """
     curve = summary["_curve"]
-    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
-    area = float(np.sum(0.5 * (stress[1:] + stress[:-1]) * np.diff(strain)))
-    return area * float(length)
+    return _area(np.abs(curve[:, 1]), np.abs(curve[:, 2])) * float(length)
 
 
 def bond_share(summary: dict) -> float:
