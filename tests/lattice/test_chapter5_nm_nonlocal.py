@@ -116,33 +116,6 @@ def test_nonlocal_scenario_key_and_validation():
         parse_scenario({"nonlocal": {"length": -1.0}})
 
 
-def _curve(strain, stress):
-    return {"_curve": np.column_stack((np.arange(len(strain)), strain, stress))}
-
-
-def test_ductility_measure_of_the_verify_report():
-    """verify.ductility: strain where the stress falls for good below half its peak over
-    the strain at peak; NaN when the run stopped before it fell that far."""
-    from mesolab.lattice.verify import ductility
-
-    strain = np.linspace(0.0, 5e-4, 501)
-    # linear softening from 1e-4 (peak 1) to zero at 5e-4: half the peak at 3e-4
-    stress = np.where(strain <= 1e-4, strain / 1e-4, (5e-4 - strain) / 4e-4)
-    assert ductility(_curve(strain, stress)) == pytest.approx(3.0, rel=1e-9)
-    # perfectly brittle: zero one row after the peak (half-way at 1.005e-4)
-    brittle = np.where(strain <= 1e-4, strain / 1e-4, 0.0)
-    assert ductility(_curve(strain, brittle)) == pytest.approx(1.005, rel=1e-9)
-    # a dip below half that recovers (a lattice oscillation) does not end the branch
-    dip = stress.copy()
-    dip[150] = 0.4
-    assert ductility(_curve(strain, dip)) == pytest.approx(3.0, rel=1e-9)
-    # cut short by max_strain at 0.7 of the peak: undetermined, not a number
-    short = np.where(strain <= 1e-4, strain / 1e-4, 1.0 - 0.3 * (strain - 1e-4) / 4e-4)
-    assert np.isnan(ductility(_curve(strain, short)))
-    # the sign of compression does not matter
-    assert ductility(_curve(-strain, -stress)) == pytest.approx(3.0, rel=1e-9)
-
-
 def _crack_snapshot(folder, points, cell):
     """A last snapshot whose broken beams are short segments centred at ``points``,
     plus one live beam (crack_spread reads only the snapshot)."""
@@ -171,10 +144,10 @@ def _tip_crack(side, notch, cell, slope):
 
 
 def test_crack_spread_measures_the_inclination_of_the_cracks_from_the_notch_tips(tmp_path):
-    """verify.crack_spread: 0 deg for cracks along the notch line, atan(slope) for
+    """cracks.crack_spread: 0 deg for cracks along the notch line, atan(slope) for
     cracks inclined in the shear sense; scattered damage away from the tips is left
     out of the macro-cracks (it only moves the former all-beams RMS)."""
-    from mesolab.lattice.verify import crack_spread
+    from mesolab.analysis.cracks import crack_spread
 
     side, notch, cell = 0.1, 0.0125, 0.0025
     for slope in (0.0, 0.5):
@@ -198,11 +171,11 @@ def test_crack_spread_measures_the_inclination_of_the_cracks_from_the_notch_tips
 
 
 def test_crack_spread_tells_a_curved_crack_from_a_straight_inclined_one(tmp_path):
-    """verify.crack_spread's curvature (Fig. 5.11 c "curvilinear" vs b "not
+    """cracks.crack_spread's curvature (Fig. 5.11 c "curvilinear" vs b "not
     curvilinear"): a straight crack at 27 deg turns by 0 deg; a parabola
     o = c s^2 over reach L turns from atan(cL/2) (near half) to atan(3cL/2) (far half),
     by both the two-halves fit (``turn``) and the quadratic (``bend``)."""
-    from mesolab.lattice.verify import crack_spread
+    from mesolab.analysis.cracks import crack_spread
 
     side, notch, cell = 0.1, 0.0125, 0.0025
     folder = tmp_path / "straight"

@@ -15,7 +15,7 @@ def test_nooru_mohamed_4c_crack_shape_depends_on_p(tmp_path):
     """Fig. 5.11: p = 0.6 (eps_min 0.002) gives cracks that leave the notch line in the
     sense the shear opens them; p = 0.001 (rods) cracks along it. Measured on a 100 mm
     prism at g = 2.5 mm: the inclination of the macro-cracks from the notch tips
-    (verify.crack_spread), the shear held at 0.6 of each lattice's own F_s,max (the
+    (cracks.crack_spread), the shear held at 0.6 of each lattice's own F_s,max (the
     peak of a shear-only run at F_T = 0; 4c holds F_s,max; the thesis's 27.38 kN scaled
     by size was 0.1-0.2 of the model's capacity and gave cracks along the notch line
     for both p)."""

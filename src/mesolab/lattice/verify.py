@@ -22,6 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
+from mesolab.analysis.cracks import crack_spread
+from mesolab.analysis.curves import (
+    bond_share,
+    ductility,
+    energy_ductility,
+    nonlinearity,
+    work_of_fracture,
+)
+
 ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
 
 #: Sect. 5.3: "The uniaxial tensile strength changes between 0.7 - 1.7 MPa", MPa
@@ -131,115 +140,6 @@ def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
                     "stop_at_fraction_of_peak": 0.2},
         "output": {"every": every, "vtk_every": 0},
     }
-
-
-def ductility(summary: dict, fraction: float = 0.5) -> float:
-    """Post-peak strain ratio: the strain at which the stress falls for good below
-    ``fraction`` of its peak, over the strain at peak (1: perfectly brittle).
-
-    A measure of ours, shown beside the thesis's own ductility (:func:`energy_ductility`,
-    Sect. 5.1), on which the checks are made.
-
-    "For good" is the last recorded point at or above ``fraction * peak`` (the lattice's
-    stress oscillates as beams break, so a first crossing may be followed by a recovery),
-    the crossing linearly interpolated to the next row. NaN when the stress never falls
-    that far: the run stopped (max_strain, max_steps) before the softening branch did.
-    """
-    curve = summary["_curve"]
-    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
-    peak = int(np.argmax(stress))
-    if not strain[peak] > 0:
-        return float("nan")
-    level = fraction * stress[peak]
-    last = peak + int(np.flatnonzero(stress[peak:] >= level)[-1])
-    if last == len(stress) - 1:
-        return float("nan")
-    s0, s1 = stress[last], stress[last + 1]
-    t = (s0 - level) / (s0 - s1) if s0 > s1 else 0.0
-    end = strain[last] + t * (strain[last + 1] - strain[last])
-    return float(end / strain[peak])
-
-
-def energy_ductility(summary: dict, fraction: float = 0.5) -> float:
-    """Ductility as the thesis defines it (Sect. 5.1): "the ratio between the energy
-    consumed during the fracture process after and before the peak".
-
-    ``int_peak^end sigma d eps / int_0^peak sigma d eps`` over the recorded curve (to the
-    run's stop). NaN when the run ended before its stress fell below ``fraction`` of
-    the peak: the post-peak energy would be cut short (max_strain or max_steps reached
-    on the softening branch, or no softening at all).
-    """
-    curve = summary["_curve"]
-    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
-    peak = int(np.argmax(stress))
-    if not strain[peak] > 0 or stress[-1] >= fraction * stress[peak]:
-        return float("nan")
-    before = _area(strain[:peak + 1], stress[:peak + 1])
-    return _area(strain[peak:], stress[peak:]) / before if before > 0 else float("nan")
-
-
-def _area(strain: np.ndarray, stress: np.ndarray) -> float:
-    """Trapezoidal area under a recorded curve (Pa for a stress-strain curve)."""
-    return float(np.sum(0.5 * (stress[1:] + stress[:-1]) * np.diff(strain)))
-
-
-def nonlinearity(summary: dict, detail: bool = False):
-    """Pre-peak non-linearity of the specimen's own curve (Sect. 5.3): 1 - secant / E0.
-
-    The thesis names no measure; it reads the curvature of the part of its
-    stress-strain curves before the peak (Figs. 5.17-5.20) and ties it to the bond
-    beams that break before the peak ("this micro-cracking is responsible for the
-    non-linear behavior in the pre-peak part"; at high density "the pre-peak
-    non-linearity does not appear"). Here::
-
-        nonlinearity = 1 - sigma_peak / (E0 eps_peak)
-
-    the secant to the peak over E0, the specimen's *own* initial tangent
-    (``young_modulus``: the slope of its curve in the stress calibration's elastic
-    window, intercept ~0; not the nominal E of the phases). 0 for a curve linear up to
-    its peak. It is measured at the global maximum, as the thesis's "peak": on a coarse
-    specimen the stress may drop at a first macro-crack and climb again past that first
-    top (low density: diffuse de-bonding keeps the matrix loaded), and that whole part
-    is pre-peak. Where two maxima nearly tie (5 x 5 cm, g = 2 mm, 50 %, seed 1: 7.82 MPa
-    at 3.4e-4 and 7.88 MPa at 6.8e-4) the value jumps (0.01 or 0.50); see the mean over
-    seeds in :func:`case_tension_density`.
-
-    With ``detail`` a dict: ``nonlinearity`` and ``broken_before`` (beams removed up to
-    the peak: the pre-peak micro-cracking itself).
-    """
-    e0 = summary["young_modulus"]
-    eps = summary["strain_at_peak"]
-    value = (float(1.0 - summary["peak_stress"] / (e0 * eps))
-             if eps > 0 and e0 > 0 else float("nan"))
-    if not detail:
-        return value
-    curve = summary["_curve"]
-    peak = int(np.argmax(np.abs(curve[:, 2])))
-    return {"nonlinearity": value, "broken_before": int(curve[peak, 4])}
-
-
-def work_of_fracture(summary: dict, length: float) -> float:
-    """Work of fracture per unit of cross-section, N/m (J/m^2): L times the area under
-    the whole recorded stress-strain curve, i.e. the work of the boundary per unit of
-    section, int F d(delta) / A (to the run's end: its stop rule or max_strain; the
-    elastic energy still stored there is included, a few per cent once the stress has
-    fallen to a fifth of its peak).
-
-    Parameters
-    ----------
-    summary : dict
-        A run's summary with ``_curve`` (columns step, strain, stress in Pa, ...).
-    length : float
-        Gauge length of the strain, m (the specimen's side along the load).
-    """
-    curve = summary["_curve"]
-    return _area(np.abs(curve[:, 1]), np.abs(curve[:, 2])) * float(length)
-
-
-def bond_share(summary: dict) -> float:
-    broken = summary["broken_by_phase"]
-    total = sum(broken.values())
-    return broken.get("bond", 0) / total if total else float("nan")
 
 
 # -- the cases ---------------------------------------------------------------------------
@@ -566,146 +466,6 @@ def case_bending(out: Path, quick: bool) -> dict:
             "rows": rows, "checks": checks,
             "plot_force": [(f"D = {d * 1e3:.0f} mm", r) for d, r in zip(depths, runs,
                                                                        strict=True)]}
-
-
-#: broken beams whose centres are closer than this (in cells g) belong to one crack
-NM_CRACK_LINK = 1.2
-#: a crack starts at a notch when one of its beams lies this close (in g) to the tip
-NM_TIP_REACH = 2.0
-#: curvature is measured on a crack that reaches this far (in g) from its tip ...
-NM_CURVE_MIN_REACH = 6.0
-#: ... with at least this many broken beams in each half
-NM_CURVE_MIN_BEAMS = 5
-
-
-def crack_spread(out: Path, side: float, notch_depth: float, cell: float) -> dict:
-    """Path of the two macro-cracks from the notch tips of a Nooru-Mohamed run (Fig. 5.11).
-
-    Read from the run's last snapshot (``lattice_*.vtu``: initial node positions and the
-    broken flags). Broken beams that share a node form a cluster (a crack through a
-    triangle lattice cuts two edges of each triangle it crosses, and they share a node);
-    the macro-cracks are the clusters that reach within 2 ``cell`` of a notch tip, so
-    scattered damage and cracks that do not start at a notch (Fig. 5.11 d) are left out
-    and counted. A macro-crack beam left of mid-width belongs to the left notch's crack,
-    the others to the right's. For each crack the offset o of a beam centre from the
-    notch line is signed positive in the sense shear opens it (the upper-left face is
-    pushed in +x, the lower-right one held: principal tension along (1, 1), so the left
-    crack runs down and the right one up), against the distance s >= 0 from its tip; the
-    crack's inclination is atan(sum s o / sum s^2) (least squares through the tip).
-
-    Curvature (Fig. 5.11 c: "curvilinear", b: inclined but "not curvilinear"): each crack
-    is split at half its reach L = max s; the inclination of each half is the slope of a
-    straight-line fit of o on s over that half (free intercept: the local direction
-    there), and ``turn`` = far - near. A straight crack has turn 0 at any inclination; a
-    parabola o = c s^2 has slopes cL/2 (near) and 3cL/2 (far). ``bend`` is the same
-    change read from one least-squares quadratic o = o0 + a s + b s^2 over the whole
-    crack: atan(a + 1.5 b L) - atan(a + 0.5 b L) (its slopes at the centres of the two
-    halves; o0 free, as a crack's first beams lie up to a cell off the notch line). A
-    crack shorter than NM_CURVE_MIN_REACH cells, or with fewer than NM_CURVE_MIN_BEAMS
-    beams in a half, has no curvature (NaN): a few beams at a tip give any angle.
-
-    Parameters
-    ----------
-    out : Path
-        Run folder.
-    side, notch_depth, cell : float
-        Specimen side, notch depth and mesh cell g, m.
-
-    Returns
-    -------
-    dict
-        ``angle_left``, ``angle_right`` (deg, positive in the shear sense; about 0 for a
-        crack along the notch line), ``angle`` (one fit through both tips over both
-        cracks' beams, so a long crack counts more than a few beams at a tip), ``offset``
-        (RMS of o over both cracks / side), ``macro`` and ``broken`` (beam counts) and
-        ``rms_all`` (RMS of (y - side/2)/side over every broken beam: the former
-        measure, which mixes both cracks and scattered damage); per crack ``near_*``,
-        ``far_*``, ``turn_*`` and ``bend_*`` (deg, the curvature measures above, NaN for
-        a crack too short to tell), ``reach_*`` (L / side) and the
-        means ``turn`` and ``bend`` over the cracks that have one.
-    """
-    import meshio
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    mesh = meshio.read(sorted(Path(out).glob("lattice_*.vtu"))[-1])
-    initial = (mesh.points - mesh.point_data["displacement"])[:, :2]
-    ends = mesh.cells[0].data
-    broken = np.flatnonzero(mesh.cell_data["broken"][0] != 0)
-    nan = float("nan")
-    result = {"angle_left": nan, "angle_right": nan, "angle": nan, "offset": nan,
-              "macro": 0, "broken": len(broken), "rms_all": nan, "turn": nan, "bend": nan}
-    for name in ("left", "right"):
-        result |= {f"{key}_{name}": nan for key in ("near", "far", "turn", "bend", "reach")}
-    if len(broken) == 0:
-        return result
-    centre = 0.5 * (initial[ends[broken, 0]] + initial[ends[broken, 1]])
-    result["rms_all"] = float(np.sqrt(np.mean(((centre[:, 1] - side / 2) / side) ** 2)))
-    # cracks: broken beams whose centres lie within LINK cells of each other (single
-    # linkage); a truss-like lattice (p -> 0) breaks beams that need not share nodes
-    from scipy.spatial import cKDTree
-
-    pairs = cKDTree(centre).query_pairs(NM_CRACK_LINK * cell, output_type="ndarray")
-    k = len(broken)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
-    _, label = connected_components(graph, directed=False)
-    tips = np.array([[notch_depth, side / 2], [side - notch_depth, side / 2]])
-    reach = np.linalg.norm(centre[:, None, :] - tips[None], axis=2) <= NM_TIP_REACH * cell
-    at_tip = [np.isin(label, np.unique(label[reach[:, j]])) for j in (0, 1)]
-    macro = at_tip[0] | at_tip[1]
-    result["macro"] = int(macro.sum())
-    # a beam of a crack that reached one tip only belongs to that tip's crack; of a
-    # crack joining both, to the nearer half
-    left_part = at_tip[0] & (~at_tip[1] | (centre[:, 0] < side / 2))
-    right_part = at_tip[1] & ~left_part
-
-    def crack_turn(s, o):
-        """Inclinations of the near and far halves of one crack and their change, deg;
-        NaN for a crack too short to tell (see above)."""
-        out = {"near": nan, "far": nan, "turn": nan, "bend": nan}
-        reach = float(s.max())
-        near, far = s <= 0.5 * reach, s > 0.5 * reach
-        if (reach < NM_CURVE_MIN_REACH * cell
-                or min(near.sum(), far.sum()) < NM_CURVE_MIN_BEAMS
-                or np.ptp(s[near]) == 0 or np.ptp(s[far]) == 0):
-            return out
-        near_slope = np.polyfit(s[near], o[near], 1)[0]
-        far_slope = np.polyfit(s[far], o[far], 1)[0]
-        out["near"] = float(np.degrees(np.arctan(near_slope)))
-        out["far"] = float(np.degrees(np.arctan(far_slope)))
-        out["turn"] = out["far"] - out["near"]
-        b, a, _ = np.polyfit(s, o, 2)
-        out["bend"] = float(np.degrees(np.arctan(a + 1.5 * b * reach)
-                                       - np.arctan(a + 0.5 * b * reach)))
-        return out
-
-    x, y = centre[:, 0], centre[:, 1]
-    offsets, pooled = [], []
-    for name, part, distance, sense in (
-            ("left", left_part, x - notch_depth, -1.0),
-            ("right", right_part, side - notch_depth - x, 1.0)):
-        s = np.maximum(distance[part], 0.0)
-        o = sense * (y[part] - side / 2)
-        offsets.append(o)
-        if len(s) < 2 or not np.sum(s * s) > 0:
-            continue
-        slope = float(np.sum(s * o) / np.sum(s * s))
-        result[f"angle_{name}"] = float(np.degrees(np.arctan(slope)))
-        pooled.append((np.sum(s * o), np.sum(s * s)))
-        result |= {f"{k}_{name}": v for k, v in crack_turn(s, o).items()}
-        result[f"reach_{name}"] = float(s.max() / side)
-    if pooled:
-        so, ss = np.sum(pooled, axis=0)
-        result["angle"] = float(np.degrees(np.arctan(so / ss)))
-    for key in ("turn", "bend"):
-        values = [result[f"{key}_{n}"] for n in ("left", "right")
-                  if np.isfinite(result[f"{key}_{n}"])]
-        if values:
-            result[key] = float(np.mean(values))
-    every = np.concatenate(offsets)
-    if len(every):
-        result["offset"] = float(np.sqrt(np.mean(every**2)) / side)
-    return result
 
 
 #: Path 4c holds the shear at F_s,max, the largest shear force the specimen sustains
