@@ -34,7 +34,12 @@ def plot_cracks(path: Path, position: np.ndarray, node_a, node_b, phase, alive,
     """Specimen with its phases and removed beams (2D: the lattice; 3D: projections)."""
     broken = ~np.asarray(alive)
     if position.shape[1] == 2:
-        figure, axes = plt.subplots(figsize=(7, 7), dpi=130)
+        # the figure takes the specimen's shape (a 3.5:1 bending beam in a square
+        # figure was a strip in white space); the title and labels need ~1.3 in
+        width, height = np.ptp(position, axis=0)
+        aspect = height / width if width > 0 else 1.0
+        figure, axes = plt.subplots(figsize=(8, min(8.0, max(2.5, 7 * aspect + 1.3))),
+                                    dpi=130, layout="constrained")
         segments = np.stack((position[node_a], position[node_b]), axis=1)
         colours = np.array([PHASE_COLOURS[min(p, len(PHASE_COLOURS) - 1)] for p in range(5)])
         live = ~broken
