@@ -163,3 +163,16 @@ def test_resume_runs_afresh_a_checkpoint_another_version_wrote(tmp_path):
     finally:
         verify._RESUME.update(active=False, reused=0)
     np.testing.assert_array_equal(again["_curve"], first["_curve"])
+
+
+def test_a_case_reports_the_progress_of_its_runs_by_name(tmp_path, monkeypatch, capsys):
+    """verify's runs are quiet, but an hours-long full case still says where it is: a
+    line per interval naming the run relative to the suite folder, and a closing line
+    for a run that lasted an interval or more."""
+    monkeypatch.setattr(verify, "PROGRESS_SECONDS", 0.0)
+    monkeypatch.setitem(verify._SUITE, "root", tmp_path)
+    verify.run_scenario(_small(), tmp_path / "case" / "run_1")
+    lines = capsys.readouterr().out.splitlines()
+    steps = [line for line in lines if line.startswith("mesolab verify: case/run_1 step ")]
+    assert len(steps) >= 3
+    assert lines[-1].startswith("mesolab verify: case/run_1 done: max_strain after ")

@@ -22,6 +22,7 @@ from tqdm import tqdm
 from mesolab.analysis.stress import Row, SpecimenGauge, StressCalibration
 from mesolab.errors import InputError
 from mesolab.lattice.model import Lattice
+from mesolab.lattice.progress import ProgressLines
 from mesolab.lattice.scenario import Scenario, step_size
 from mesolab.lattice.state import LatticeState, build_state
 from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
@@ -30,6 +31,8 @@ from mesolab.record.files import save_npz, write_csv, write_json
 from mesolab.record.vtk import write_snapshot
 from mesolab.specimen.build import build_specimen
 
+#: wall time between the plain progress lines of a run with no bar (log files, nohup), s
+PROGRESS_SECONDS = 60.0
 CURVE_HEADER = ("step", "strain", "stress", "lateral_strain", "broken_beams")
 #: curve.csv of the force-measured tests (forces in N, displacements in m)
 FORCE_HEADERS = {
@@ -149,10 +152,13 @@ class LatticeRun:
     """One lattice scenario run into one output folder."""
 
     def __init__(self, scenario: Scenario, out: Path, quiet: bool = False,
-                 materials=None, phase=None, specimen=None):
+                 materials=None, phase=None, specimen=None, progress=None):
         self.scenario = scenario
         self.out = Path(out)
         self.quiet = quiet
+        # plain status lines (mesolab.lattice.progress.ProgressLines); None: every
+        # PROGRESS_SECONDS on stderr when no bar can draw there and not quiet
+        self.progress = progress
         spec = scenario.specimen
         self.specimen = specimen if specimen is not None else build_specimen(spec)
         self.materials = list(materials) if materials is not None else [scenario.material]
@@ -593,6 +599,11 @@ class LatticeRun:
         bar = tqdm(total=expected, initial=min(self.state.step, expected), unit="step",
                    disable=self.quiet or not sys.stderr.isatty(), dynamic_ncols=True,
                    desc="lattice")
+        lines = self.progress
+        if lines is None and bar.disable and not self.quiet:
+            lines = ProgressLines(str(self.out), PROGRESS_SECONDS)
+        if lines is not None:
+            lines.start(self.state.step, expected)
         previous_handler = signal.getsignal(signal.SIGTERM)
 
         def on_term(signum, frame):
@@ -617,9 +628,11 @@ class LatticeRun:
                     row = self._record(before)
                     self._record_forces()
                     bar.update(min(chunk, max(0, expected - bar.n)))
-                    bar.set_postfix(
-                        stress=f"{self.calibration.stress(row.raw_stress) / 1e6:.3g} MPa",
-                        broken=row.broken_beams, refresh=False)
+                    stress = self.calibration.stress(row.raw_stress)
+                    bar.set_postfix(stress=f"{stress / 1e6:.3g} MPa",
+                                    broken=row.broken_beams, refresh=False)
+                    if lines is not None:
+                        lines.update(self.state.step, row.strain, stress, row.broken_beams)
                     if vtk_every and self.state.step % vtk_every == 0:
                         self.write_vtk()
                     self.wall_time = wall_before + time.perf_counter() - started

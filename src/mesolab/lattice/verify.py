@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -84,6 +85,19 @@ _RESUME = {"active": False, "reused": 0}
 #: (``wall_time_s`` of each summary.json, read-back runs included), s. A suite assembled
 #: over several ``--resume`` invocations is timed by this sum, not by one clock.
 _TALLY = {"runs": 0, "compute": 0.0}
+#: the suite's output folder, set by :func:`run_case`: runs are named relative to it
+_SUITE = {"root": None}
+#: wall time between the progress lines of a running case, s (its runs are quiet)
+PROGRESS_SECONDS = 60.0
+
+
+def _run_label(out: Path) -> str:
+    """A run's folder relative to the suite's (``tension_3d/cube_10cm``)."""
+    root = _SUITE["root"]
+    try:
+        return str(Path(out).resolve().relative_to(Path(root).resolve()))
+    except (TypeError, ValueError):
+        return str(out)
 
 
 def run_scenario(data: dict, out: Path) -> dict:
@@ -94,6 +108,7 @@ def run_scenario(data: dict, out: Path) -> dict:
     continues from its checkpoint (bit-identical to an uninterrupted run). A folder
     holding another scenario (the case changed) is run afresh.
     """
+    from mesolab.lattice.progress import ProgressLines
     from mesolab.lattice.runner import LatticeRun, prepare_output
     from mesolab.lattice.scenario import parse_scenario
     from mesolab.lattice.setup_from_scenario import materials_and_phases
@@ -112,8 +127,11 @@ def run_scenario(data: dict, out: Path) -> dict:
             (out / "scenario.toml").write_text(text)
         prepare_output(out, resume=resume, overwrite=True)
         specimen, materials, phase = materials_and_phases(scenario)
+        label = _run_label(out)
+        lines = ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
+                              prefix="mesolab verify")
         run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
-                         specimen=specimen)
+                         specimen=specimen, progress=lines)
         if resume and not run.checkpoint_matches():
             # written by another mesolab version (its scenario echo or its record layout
             # differs): it cannot be continued exactly, so the scenario runs afresh
@@ -121,6 +139,10 @@ def run_scenario(data: dict, out: Path) -> dict:
                   "it afresh", flush=True)
             resume = False
         summary = run.run(resume=resume)
+        if summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
+            print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
+                  f"{summary.get('steps', 0):,} steps, {summary['wall_time_s']:.0f} s"
+                  .replace(",", " "), flush=True)
     _TALLY["runs"] += 1
     _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
     curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
@@ -725,6 +747,7 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     _RESUME.update(active=bool(resume) or _RESUME["active"], reused=0)
     _TALLY.update(runs=0, compute=0.0)
+    _SUITE["root"] = out
     started = time.perf_counter()
     case_dir = out / name
     case_dir.mkdir(exist_ok=True)

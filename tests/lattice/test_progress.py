@@ -1,0 +1,62 @@
+"""Plain progress lines of long runs (mesolab.lattice.progress), where no bar can draw."""
+
+import io
+import re
+
+import pytest
+from test_runner_cli import write_scenario
+
+from mesolab.cli import main
+from mesolab.lattice import runner
+from mesolab.lattice.progress import ProgressLines
+
+
+class FakeClock:
+    def __init__(self):
+        self.now = 100.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
+    clock, stream = FakeClock(), io.StringIO()
+    lines = ProgressLines("case/run", seconds=60.0, stream=stream, clock=clock)
+    lines.start(step=1000, bound=101_000)
+    clock.now += 30.0
+    assert not lines.update(2000, 1e-4, 2.5e6, 0)  # too soon: nothing printed
+    clock.now += 70.0  # 100 s after the start, 10 000 steps done: 100 steps/s
+    assert lines.update(11_000, 2.2e-4, 5.25e6, 1234)
+    text = stream.getvalue()
+    assert text.count("\n") == 1
+    assert text.startswith("mesolab: case/run step 11 000 / <= 101 000, strain 2.20e-04, "
+                           "5.25 MPa, 1 234 broken, 100 s, 100 steps/s, ")
+    # 90 000 steps left at 100 steps/s: at most 15 min
+    assert text.rstrip().endswith("<= 15.0 min left")
+    clock.now += 59.0
+    assert not lines.update(12_000, 2.3e-4, 5.3e6, 1300)  # the interval counts from the line
+    with pytest.raises(ValueError, match="seconds"):
+        ProgressLines("x", seconds=-1.0)
+
+
+def test_a_resumed_run_rates_only_the_steps_of_this_invocation():
+    clock, stream = FakeClock(), io.StringIO()
+    lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)
+    lines.start(step=50_000, bound=60_000)  # continued from a checkpoint at 50 000
+    clock.now += 10.0
+    lines.update(51_000, 0.0, 0.0, 0)
+    assert ", 100 steps/s, <= 90 s left" in stream.getvalue()
+
+
+def test_a_run_without_a_terminal_prints_progress_lines(tmp_path, monkeypatch, capsys):
+    """Redirected to a log (no tty: no bar), a run that is not quiet reports on stderr;
+    --quiet keeps it silent."""
+    monkeypatch.setattr(runner, "PROGRESS_SECONDS", 0.0)
+    path = write_scenario(tmp_path)
+    assert main(["run", str(path), "--out", str(tmp_path / "loud")]) == 0
+    err = capsys.readouterr().err
+    found = re.findall(r"^mesolab: \S*loud step ([\d ]+) / <= [\d ]+, strain", err, re.M)
+    steps = [int(s.replace(" ", "")) for s in found]
+    assert len(steps) > 3 and steps == sorted(steps)
+    assert main(["run", str(path), "--out", str(tmp_path / "quiet"), "--quiet"]) == 0
+    assert "step" not in capsys.readouterr().err
