@@ -120,6 +120,102 @@ def test_bad_inputs():
         nonlocal_strain(np.zeros(10), direction[:, :1], np.ones(10, bool), neighbours)
 
 
+
+def test_skipping_beams_that_cannot_break_keeps_every_removal_decision():
+    """removal_criterion: Eq. 4.20 exactly where the block bounds let a beam reach a
+    limit, 0.0 (removes nothing) elsewhere, and only where the exact value indeed stays
+    inside the limits; with a strain hot spot most beams are skipped, the hot ones not."""
+    from mesolab.lattice import _kernels_nonlocal
+    from mesolab.lattice.nonlocal_ import build_blocks
+
+    rng, centres, direction, length = _beams(6000, 2, seed=7)
+    centres *= 5.0  # a 10 x 10 cm field, l_c 1 mm: blocks of 3 mm
+    alive = rng.random(6000) > 0.05
+    # a smooth field below the limit with a hot spot above it at (2, 2) cm
+    hot = np.exp(-np.sum((centres - 0.02) ** 2, axis=1) / 0.004**2)
+    strain = 1e-4 + 3e-4 * hot + rng.normal(0.0, 2e-5, 6000)
+    phase = (rng.random(6000) < 0.3).astype(np.int64)
+    eps_min = np.array([2e-4, 3e-4])
+    eps_max = np.array([np.inf, 1e-3])
+    neighbours = build_neighbours(centres, length, 0.001)
+    blocks = build_blocks(centres, neighbours)
+    exact = nonlocal_strain(strain, direction, alive, neighbours)
+    got = np.empty(6000)
+    _kernels_nonlocal.removal_criterion(strain, direction, alive, neighbours.indptr,
+                                        neighbours.indices, neighbours.weight, phase,
+                                        eps_min, eps_max, *blocks.kernel_args(), got)
+    summed = got != 0.0
+    np.testing.assert_array_equal(got[summed], exact[summed])
+    skipped = ~summed
+    assert np.all(exact[skipped] <= eps_min[phase[skipped]])
+    assert np.all(exact[skipped] >= -eps_max[phase[skipped]])
+    removed = alive & (exact > eps_min[phase])
+    assert removed.any() and np.all(summed[removed])  # every removal is decided exactly
+    assert skipped.mean() > 0.8  # measured: most of the field is skipped
+    # every neighbour of every beam lies in one of its block's adjacent blocks
+    for beam in rng.choice(6000, 200, replace=False):
+        block = blocks.block_of[beam]
+        adjacent = blocks.adj[blocks.adj_indptr[block]:blocks.adj_indptr[block + 1]]
+        row = neighbours.indices[neighbours.indptr[beam]:neighbours.indptr[beam + 1]]
+        assert np.isin(blocks.block_of[row], adjacent).all()
+
+
+def test_a_run_with_skipping_is_bit_identical_to_one_without():
+    """The whole run: tension through the first macro-crack with l_c = g, skipping on
+    (default) and off; same removals at the same steps, same positions. The skipping is
+    exercised before the first removal and again after the crack, where the unloading
+    bulk is skipped (measured: 1 376 of about 1 970 live beams at step 1 200)."""
+    from lattice_helpers import make_lattice
+
+    from mesolab.lattice.material import Material
+    from mesolab.lattice.model import Lattice
+    from mesolab.lattice.scenario import NonlocalConfig
+
+    material = Material(eps_min=2e-4, p=0.6)
+    runs, skipped_after_crack = [], []
+    for skip in (True, False):
+        lattice, _ = make_lattice(size=[24.0, 24.0], increment=1.2e-5, material=material)
+        lattice = Lattice(lattice.state, lattice.materials, lattice.boundary,
+                          nonlocal_=NonlocalConfig(length=1.0))
+        lattice.skip_nonlocal(skip)
+        lattice.advance(1200)
+        criterion = lattice.nonlocal_args[-1]
+        skipped_after_crack.append(int(np.sum(criterion[lattice.state.alive] == 0.0)))
+        runs.append(lattice.state)
+    assert (~runs[0].alive).sum() > 100
+    assert skipped_after_crack[0] > 500 and skipped_after_crack[1] == 0
+    np.testing.assert_array_equal(runs[0].broken_step, runs[1].broken_step)
+    np.testing.assert_array_equal(runs[0].position, runs[1].position)
+
+
+def test_a_3d_run_with_skipping_is_bit_identical_and_the_mean_delays_fracture():
+    """The 3D kernel's non-local path: skipping on and off give the same run, and the
+    non-local criterion (a mean of live strains) cannot remove a beam before the local
+    one does."""
+    from lattice_helpers import make_lattice
+
+    from mesolab.lattice.material import Material
+    from mesolab.lattice.model import Lattice
+    from mesolab.lattice.scenario import NonlocalConfig
+
+    material = Material(eps_min=2e-4, p=0.6, k_t=0.6)
+    states, first = [], {}
+    for name, length, skip in (("local", None, True), ("skip", 1.0, True),
+                               ("exact", 1.0, False)):
+        lattice, _ = make_lattice(dimension=3, size=[5.0, 5.0, 5.0], increment=2.5e-6,
+                                  material=material)
+        if length is not None:
+            lattice = Lattice(lattice.state, lattice.materials, lattice.boundary,
+                              nonlocal_=NonlocalConfig(length=length))
+            lattice.skip_nonlocal(skip)
+        first[name] = _first_removal(lattice, 2500)
+        lattice.advance(300)
+        states.append(lattice.state)
+    assert first["local"] is not None and first["skip"] is not None
+    assert first["skip"] == first["exact"] >= first["local"]
+    np.testing.assert_array_equal(states[1].broken_step, states[2].broken_step)
+    np.testing.assert_array_equal(states[1].position, states[2].position)
+
 def _first_removal(lattice, limit=3000):
     """Step at which the first beam of a lattice is removed (None: not within limit)."""
     for step in range(1, limit + 1):

@@ -23,7 +23,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from mesolab.lattice._kernels_nonlocal import nonlocal_strain
+from mesolab.lattice._kernels_nonlocal import removal_criterion
 
 # Columns of the material table (see mesolab.lattice.material.TABLE_COLUMNS).
 K_L, K_B_TENSION, K_B_COMPRESSION, K_T, EPS_MIN, EPS_MAX, YOUNG, TAU_MAX, CHI_MAX = range(9)
@@ -324,7 +324,9 @@ def run_steps_nonlocal(n_steps, first_step, fracture, node_indptr, node_beams,
                        direction, translation, rotation, alive, phase, table, live_degree,
                        bend_end, align, weight, broken_step, node_group, group_mode,
                        group_vector, group_axis, group_centre, group_angle, position,
-                       displacement, nl_indptr, nl_indices, nl_weight, local, criterion):
+                       displacement, nl_indptr, nl_indices, nl_weight, eps_min,
+                       eps_max, block_of, members_indptr, members, adj_indptr, adj, high,
+                       low, local, criterion):
     """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6, Eq. 4.20),
     recomputed every step from the current lengths and directions just before the beam
     pass (``local`` and ``criterion`` are float64 scratch arrays of one entry per beam)."""
@@ -332,7 +334,9 @@ def run_steps_nonlocal(n_steps, first_step, fracture, node_indptr, node_beams,
         spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, node_b,
                     direction, alive, live_degree, bend_end)
         local_strain_pass(initial_length, length, alive, local)
-        nonlocal_strain(local, direction, alive, nl_indptr, nl_indices, nl_weight, criterion)
+        removal_criterion(local, direction, alive, nl_indptr, nl_indices, nl_weight, phase,
+                          eps_min, eps_max, block_of, members_indptr, members, adj_indptr,
+                          adj, high, low, criterion)
         beam_pass(first_step + k, fracture, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend_end, align, weight,
                   broken_step, criterion)

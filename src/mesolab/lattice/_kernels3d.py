@@ -50,7 +50,7 @@ from mesolab.lattice._kernels2d import (
     local_strain_pass,
     removal_strain,
 )
-from mesolab.lattice._kernels_nonlocal import nonlocal_strain
+from mesolab.lattice._kernels_nonlocal import removal_criterion
 from mesolab.lattice._springs3d import FAST, spring_pass
 
 # FAST: the floating-point freedoms of the hot passes (fused multiply-add, reciprocal,
@@ -310,14 +310,18 @@ def run_steps_nonlocal(n_steps, first_step, fracture, torsion, node_indptr, node
                        rotation, alive, phase, table, live_degree, bend, twist, omega,
                        omega_total, align, weight, broken_step, node_group, group_mode,
                        group_vector, group_axis, group_centre, group_angle, position,
-                       displacement, nl_indptr, nl_indices, nl_weight, local, criterion):
+                       displacement, nl_indptr, nl_indices, nl_weight, eps_min,
+                       eps_max, block_of, members_indptr, members, adj_indptr, adj, high,
+                       low, local, criterion):
     """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6)."""
     for k in range(n_steps):
         spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                     beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                     live_degree, bend, twist, omega)
         local_strain_pass(initial_length, length, alive, local)
-        nonlocal_strain(local, direction, alive, nl_indptr, nl_indices, nl_weight, criterion)
+        removal_criterion(local, direction, alive, nl_indptr, nl_indices, nl_weight, phase,
+                          eps_min, eps_max, block_of, members_indptr, members, adj_indptr,
+                          adj, high, low, criterion)
         beam_pass(first_step + k, fracture, torsion, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend, twist, omega, align,
                   weight, broken_step, omega_total, criterion)

@@ -116,14 +116,33 @@ class Lattice:
         self.threads = ThreadChooser(state.n_beams + state.n_springs)
         self.nonlocal_args: tuple = ()
         if nonlocal_ is not None:
-            from mesolab.lattice.nonlocal_ import build_neighbours
+            from mesolab.lattice.nonlocal_ import build_blocks, build_neighbours
 
             centres = 0.5 * (state.position[state.node_a] + state.position[state.node_b])
             self.neighbours = build_neighbours(centres, state.initial_length,
                                                nonlocal_.length, nonlocal_.radius_factor)
+            # blocks bound the non-local strain, so a step sums Eq. 4.20 only where it
+            # could remove a beam (same removals, bit for bit)
+            self.blocks = build_blocks(centres, self.neighbours)
             n = state.n_beams
             self.nonlocal_args = (self.neighbours.indptr, self.neighbours.indices,
-                                  self.neighbours.weight, np.zeros(n), np.zeros(n))
+                                  self.neighbours.weight, np.empty(len(self.table)),
+                                  np.empty(len(self.table)),
+                                  *self.blocks.kernel_args(), np.zeros(n), np.zeros(n))
+            self.skip_nonlocal(True)
+
+    def skip_nonlocal(self, on: bool) -> None:
+        """Whether a step skips Eq. 4.20 for beams whose block bounds keep them inside
+        their limits (default; see ``_kernels_nonlocal.removal_criterion``). Off, every
+        live beam's non-local strain is summed every step: the reference the skipping
+        is tested against (same removals, bit-identical runs). No effect without a
+        non-local criterion."""
+        if not self.nonlocal_args:
+            return
+        eps_min, eps_max = self.nonlocal_args[3], self.nonlocal_args[4]
+        table = self.table
+        eps_min[:] = table[:, _kernels2d.EPS_MIN] if on else -np.inf
+        eps_max[:] = table[:, _kernels2d.EPS_MAX] if on else -np.inf
 
     def advance(self, n_steps: int) -> None:
         """Run ``n_steps`` steps of the model (Eq. 4.10-4.12) in compiled code."""

@@ -76,6 +76,60 @@ class NonlocalNeighbours:
         return self.indptr.shape[0] - 1
 
 
+@dataclass(frozen=True)
+class NonlocalBlocks:
+    """Beams grouped into blocks, for the bounds that let a step skip Eq. 4.20 where it
+    cannot remove a beam (:func:`mesolab.lattice._kernels_nonlocal.removal_criterion`).
+
+    Attributes
+    ----------
+    block_of : ndarray of int64, shape (M,)
+        Block of every beam.
+    members_indptr, members : ndarray of int64
+        Beams of every block (CSR).
+    adj_indptr, adj : ndarray of int64
+        Blocks that hold a neighbour of some beam of every block (CSR, itself included).
+    high, low : ndarray of float64, shape (blocks, 2)
+        Scratch: largest and least live strain per block and over its adjacent blocks.
+    """
+
+    block_of: np.ndarray
+    members_indptr: np.ndarray
+    members: np.ndarray
+    adj_indptr: np.ndarray
+    adj: np.ndarray
+    high: np.ndarray
+    low: np.ndarray
+
+    def kernel_args(self) -> tuple:
+        """The arguments of ``removal_criterion`` after the material limits."""
+        return (self.block_of, self.members_indptr, self.members, self.adj_indptr,
+                self.adj, self.high, self.low)
+
+
+def build_blocks(centres: np.ndarray, neighbours: NonlocalNeighbours,
+                 side: float | None = None) -> NonlocalBlocks:
+    """Square (cubic) blocks of side ``side`` (default: the cut-off radius) over the
+    beam centres, with the blocks adjacent to each through the neighbour lists.
+
+    With the radius as side a block's adjacent blocks are its 3 x 3 (3 x 3 x 3) ring: the
+    bounds span about 9 / pi (27 / (4 pi / 3)) times a neighbourhood, cheap to update and
+    still local enough to skip everything away from the fracture zone.
+    """
+    centres = np.asarray(centres, dtype=np.float64)
+    side = float(neighbours.radius if side is None else side)
+    if not side > 0:
+        raise InputError(f"block side must be > 0 m (got {side!r})")
+    cell = np.floor((centres - centres.min(axis=0)) / side).astype(np.int64)
+    _, block_of = np.unique(cell, axis=0, return_inverse=True)
+    block_of = np.ascontiguousarray(block_of.ravel(), dtype=np.int64)
+    n_blocks = int(block_of.max()) + 1 if len(block_of) else 0
+    members_indptr, members, adj_indptr, adj = _kernels_nonlocal.block_adjacency(
+        block_of, n_blocks, neighbours.indptr, neighbours.indices)
+    return NonlocalBlocks(block_of, members_indptr, members, adj_indptr, adj,
+                          np.zeros((n_blocks, 2)), np.zeros((n_blocks, 2)))
+
+
 def gauss_weight(distance: np.ndarray | float, length_scale: float) -> np.ndarray:
     """Gauss weighting function of Eq. 4.21, 1/m: exp(-(r/l_c)^2) / (l_c sqrt(pi))."""
     if not length_scale > 0:

@@ -132,7 +132,7 @@ def initialise(state) -> None:
 def run_steps(lattice, n_steps: int, table: np.ndarray, group: tuple,
               nonlocal_args: tuple = ()) -> None:
     """Advance a 3D lattice ``n_steps`` steps (called by ``Lattice.advance``);
-    ``nonlocal_args`` (neighbour CSR, weights, two scratch arrays) switch on the
+    ``nonlocal_args`` (neighbour CSR, weights, blocks, scratch arrays) switch on the
     non-local fracture criterion."""
     s, b, e = lattice.state, lattice.boundary, lattice.state.extra
     torsion = bool(np.any(table[:, _kernels3d.K_T] > 0))
