@@ -176,3 +176,20 @@ def test_a_case_reports_the_progress_of_its_runs_by_name(tmp_path, monkeypatch, 
     steps = [line for line in lines if line.startswith("mesolab verify: case/run_1 step ")]
     assert len(steps) >= 3
     assert lines[-1].startswith("mesolab verify: case/run_1 done: max_strain after ")
+
+
+def test_the_report_of_an_unfinished_suite_says_where_its_runs_stand(tmp_path):
+    """A suite run in pieces: finished runs, runs a checkpoint holds (step and the
+    loading's measure from the last curve row) and runs with nothing saved yet."""
+    case = tmp_path / "case"
+    for name in ("done", "held", "new"):
+        (case / name).mkdir(parents=True)
+        (case / name / "scenario.toml").write_text("")
+    (case / "done" / "summary.json").write_text("{}")
+    (case / "held" / "checkpoint.npz").write_bytes(b"")
+    (case / "held" / "curve.csv").write_text("step,deflection,force,cmod\n0,0,0,0\n"
+                                             "12300,0.000156,1.1e4,7e-05\n")
+    assert verify.runs_state(case) == ("done finished; held at step 12 300, deflection "
+                                       "0.000156 m, checkpointed; new started, nothing "
+                                       "saved yet")
+    assert verify.runs_state(tmp_path / "not_started") == ""

@@ -778,6 +778,31 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     return {"lines": lines, "failures": failures, "compute": _TALLY["compute"]}
 
 
+def runs_state(case_dir: Path) -> str:
+    """Where the runs of an unfinished case stand, from their folders (cheap: the last
+    row of each ``curve.csv``): finished, or at which step and strain a checkpoint holds
+    it, for the report of a suite that is run in pieces. Empty when nothing ran yet."""
+    states = []
+    for scenario in sorted(Path(case_dir).rglob("scenario.toml")):
+        folder = scenario.parent
+        name = str(folder.relative_to(case_dir))
+        if (folder / "summary.json").exists():
+            states.append(f"{name} finished")
+            continue
+        curve = folder / "curve.csv"
+        rows = curve.read_text().strip().splitlines() if curve.exists() else []
+        header, last = (rows[0].split(","), rows[-1].split(",")) if rows else ([], [])
+        if ((folder / "checkpoint.npz").exists() and len(rows) > 1 and len(last) > 1
+                and last[0].isdigit()):
+            # the second column is the loading's measure: strain, deflection, ...
+            states.append(f"{name} at step {int(last[0]):,}".replace(",", " ")
+                          + f", {header[1]} {abs(float(last[1])):.3g}"
+                          + ("" if header[1] == "strain" else " m") + ", checkpointed")
+        else:
+            states.append(f"{name} started, nothing saved yet")
+    return "; ".join(states)
+
+
 def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
     header = ["# mesolab verify: Chapter 5 of the thesis", "",
               f"Mode: {'quick' if quick else 'full'}. Each run's scenario is "
@@ -803,6 +828,7 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
             left = [n for n in names if n not in sections]
             lines.append(f"Unfinished: {len(left)} case(s) still to run"
                          + (f" ({', '.join(left)})." if left else "."))
+            lines += [f"- {n}: {state}" for n in left if (state := runs_state(out / n))]
         _write_report(out, lines)
 
     if jobs <= 1 or len(names) <= 1:
