@@ -30,25 +30,28 @@ def nonlocal_strain(strain, direction, alive, indptr, indices, weight, out):  # 
         Non-local strains; a beam whose neighbourhood has no weight (dead, or every
         neighbour perpendicular) keeps its local strain.
     """
-    count = strain.shape[0]
-    dimension = direction.shape[1]
-    for beam in numba.prange(count):
-        numerator = 0.0
-        denominator = 0.0
-        for slot in range(indptr[beam], indptr[beam + 1]):
-            other = indices[slot]
-            if not alive[other]:
-                continue
-            cosine = 0.0
-            for axis in range(dimension):
-                cosine += direction[beam, axis] * direction[other, axis]
-            factor = weight[slot] * np.abs(cosine)
-            numerator += factor * strain[other]
-            denominator += factor
-        if denominator > 0.0 and alive[beam]:
-            out[beam] = numerator / denominator
-        else:
-            out[beam] = strain[beam]
+    for beam in numba.prange(strain.shape[0]):
+        out[beam] = _weighted_mean(beam, strain, direction, alive, indptr, indices, weight)
+
+
+@numba.njit(cache=True, inline="always")
+def _weighted_mean(beam, strain, direction, alive, indptr, indices, weight):  # pragma: no cover
+    """Eq. 4.20 for one beam (its local strain when its neighbourhood has no weight)."""
+    numerator = 0.0
+    denominator = 0.0
+    for slot in range(indptr[beam], indptr[beam + 1]):
+        other = indices[slot]
+        if not alive[other]:
+            continue
+        cosine = 0.0
+        for axis in range(direction.shape[1]):
+            cosine += direction[beam, axis] * direction[other, axis]
+        factor = weight[slot] * np.abs(cosine)
+        numerator += factor * strain[other]
+        denominator += factor
+    if denominator > 0.0 and alive[beam]:
+        return numerator / denominator
+    return strain[beam]
 
 
 @numba.njit(cache=True)
@@ -182,9 +185,7 @@ def removal_criterion(strain, direction, alive, indptr, indices, weight, phase, 
             bottom = min(bottom, low[adj[slot], 0])
         high[block, 1] = top
         low[block, 1] = bottom
-    count = strain.shape[0]
-    dimension = direction.shape[1]
-    for beam in numba.prange(count):
+    for beam in numba.prange(strain.shape[0]):
         block = block_of[beam]
         top = high[block, 1]
         bottom = low[block, 1]
@@ -192,20 +193,6 @@ def removal_criterion(strain, direction, alive, indptr, indices, weight, phase, 
         m = phase[beam]
         if top + margin < eps_min[m] and bottom - margin > -eps_max[m]:
             out[beam] = 0.0
-            continue
-        numerator = 0.0
-        denominator = 0.0
-        for slot in range(indptr[beam], indptr[beam + 1]):
-            other = indices[slot]
-            if not alive[other]:
-                continue
-            cosine = 0.0
-            for axis in range(dimension):
-                cosine += direction[beam, axis] * direction[other, axis]
-            factor = weight[slot] * np.abs(cosine)
-            numerator += factor * strain[other]
-            denominator += factor
-        if denominator > 0.0 and alive[beam]:
-            out[beam] = numerator / denominator
         else:
-            out[beam] = strain[beam]
+            out[beam] = _weighted_mean(beam, strain, direction, alive, indptr, indices,
+                                       weight)

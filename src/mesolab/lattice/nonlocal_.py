@@ -31,6 +31,12 @@ Choices made here:
   (5 cm, g = 2 mm, Table 5.6, 40 %: 7.5 MPa at l_c = 0, 16.0 MPa at l_c = 2 mm, with a
   rising plateau of diffuse damage instead of a softening branch).
 
+* a run sums Eq. 4.20 only for beams it could remove: the mean lies between the least
+  and the largest live strain of the neighbourhood, bounded per block of beams
+  (:func:`build_blocks`, ``_kernels_nonlocal.removal_criterion``); the removals are
+  those of the full sum, bit for bit (``Lattice.skip_nonlocal(False)`` sums every
+  beam).
+
 The pair search uses :class:`scipy.spatial.cKDTree`, O(M) for a fixed l_c. Memory:
 about 12 bytes per pair, pairs ~ M * (area or volume of the 3 l_c ball) / (space per
 beam); e.g. 2D, l_c = 1 mm, 0.22 mm^2 per beam: ~130 pairs per beam.
