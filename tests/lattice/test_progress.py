@@ -3,6 +3,7 @@
 import io
 import re
 
+import numpy as np
 import pytest
 from test_runner_cli import write_scenario
 
@@ -24,9 +25,9 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
     lines = ProgressLines("case/run", seconds=60.0, stream=stream, clock=clock)
     lines.start(step=1000, bound=101_000)
     clock.now += 30.0
-    assert not lines.update(2000, 1e-4, 2.5e6, 0)  # too soon: nothing printed
+    assert not lines.update(2000, "strain 1.00e-04, 2.5 MPa", 0)  # too soon: nothing printed
     clock.now += 70.0  # 100 s after the start, 10 000 steps done: 100 steps/s
-    assert lines.update(11_000, 2.2e-4, 5.25e6, 1234)
+    assert lines.update(11_000, "strain 2.20e-04, 5.25 MPa", 1234)
     text = stream.getvalue()
     assert text.count("\n") == 1
     assert text.startswith("mesolab: case/run step 11 000 / <= 101 000, strain 2.20e-04, "
@@ -34,7 +35,8 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
     # 90 000 steps left at 100 steps/s: at most 15 min
     assert text.rstrip().endswith("<= 15.0 min left")
     clock.now += 59.0
-    assert not lines.update(12_000, 2.3e-4, 5.3e6, 1300)  # the interval counts from the line
+    # the interval counts from the last line
+    assert not lines.update(12_000, "strain 2.30e-04, 5.3 MPa", 1300)
     with pytest.raises(ValueError, match="seconds"):
         ProgressLines("x", seconds=-1.0)
 
@@ -44,7 +46,7 @@ def test_a_resumed_run_rates_only_the_steps_of_this_invocation():
     lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)
     lines.start(step=50_000, bound=60_000)  # continued from a checkpoint at 50 000
     clock.now += 10.0
-    lines.update(51_000, 0.0, 0.0, 0)
+    lines.update(51_000, "strain 0", 0)
     assert ", 100 steps/s, <= 90 s left" in stream.getvalue()
 
 
@@ -60,3 +62,39 @@ def test_a_run_without_a_terminal_prints_progress_lines(tmp_path, monkeypatch, c
     assert len(steps) > 3 and steps == sorted(steps)
     assert main(["run", str(path), "--out", str(tmp_path / "quiet"), "--quiet"]) == 0
     assert "step" not in capsys.readouterr().err
+
+
+def test_past_its_bound_a_line_gives_no_time_left():
+    clock, stream = FakeClock(), io.StringIO()
+    lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)
+    lines.start(step=0, bound=1000)
+    clock.now += 10.0
+    lines.update(1500, "strain 0", 0)
+    assert stream.getvalue().rstrip().endswith("150 steps/s")
+
+
+def test_a_bending_run_is_bounded_by_its_deflection_and_reports_force(tmp_path):
+    """The bound of a deflection-controlled beam is max_deflection (D/200) over the
+    increment, not max_strain; its lines give the load point's deflection and force."""
+    from mesolab.lattice import verify
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import parse_scenario
+
+    data = verify.bending(0.04, 0.004)
+    data["loading"]["max_steps"] = 600
+    run = LatticeRun(parse_scenario(data), tmp_path, quiet=True)
+    assert run.step_bound() == 600  # max_steps first
+    data["loading"]["max_steps"] = 10**9
+    run = LatticeRun(parse_scenario(data), tmp_path, quiet=True)
+    limit = data["loading"]["max_deflection"]  # verify's beams stop at D/250
+    assert run.step_bound() == int(np.ceil(limit / run.increment))
+    del data["loading"]["max_deflection"]
+    run = LatticeRun(parse_scenario(data), tmp_path, quiet=True)
+    assert run.step_bound() == int(np.ceil(data["loading"]["depth"] / 200 / run.increment))
+    stream = io.StringIO()
+    data["loading"]["max_steps"] = 600
+    run = LatticeRun(parse_scenario(data), tmp_path, quiet=True,
+                     progress=ProgressLines("beam", 0.0, stream=stream))
+    run.run()
+    assert re.search(r"^mesolab: beam step 600 / <= 600, deflection [\d.e-]+ mm, force "
+                     r"[\d.e-]+ kN, 0 broken", stream.getvalue(), re.M)

@@ -67,10 +67,11 @@ class ProgressLines:
         self.bound = int(bound)
         self.started = self.last = self.clock()
 
-    def update(self, step: int, strain: float, stress: float, broken: int) -> bool:
+    def update(self, step: int, measures: str, broken: int) -> bool:
         """A line if ``seconds`` have passed since the last one; True when one was printed.
 
-        ``stress`` in Pa, ``strain`` the nominal strain of the loaded faces.
+        ``measures`` is the test's own state in words (``"strain 1.60e-03, 11.9 MPa"``,
+        ``"deflection 0.142 mm, force 11.2 kN"``).
         """
         now = self.clock()
         if now - self.last < self.seconds:
@@ -80,10 +81,10 @@ class ProgressLines:
         done = step - self.first_step
         rate = done / elapsed if elapsed > 0 else 0.0
         parts = [f"{self.prefix}: {self.label} step {step:,} / <= {self.bound:,}".replace(",", " "),
-                 f"strain {strain:.2e}", f"{stress / 1e6:.3g} MPa",
-                 f"{broken:,} broken".replace(",", " "), _duration(elapsed)]
+                 measures, f"{broken:,} broken".replace(",", " "), _duration(elapsed)]
         if rate > 0:
             parts.append(f"{rate:.3g} steps/s")
-            parts.append(f"<= {_duration(max(self.bound - step, 0) / rate)} left")
+            if step < self.bound:
+                parts.append(f"<= {_duration((self.bound - step) / rate)} left")
         print(", ".join(parts), file=self.stream or sys.stderr, flush=True)
         return True

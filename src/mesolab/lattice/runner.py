@@ -95,6 +95,14 @@ BROKEN_HEADER = ("step", "beam", "x", "y", "z", "phase", "strain")
 RESULT_FILES = ("summary.json", "curve.csv", "broken.csv", "checkpoint.npz")
 
 
+def deflection_limit(loading) -> float:
+    """Deflection at which a deflection-controlled bending run stops, m: max_deflection,
+    by default D/200."""
+    from mesolab.loading.geometry import bending_dimensions
+
+    return loading.max_deflection or bending_dimensions(loading)["depth"] / 200
+
+
 class Interrupted(KeyboardInterrupt):
     """Raised by the SIGTERM handler so that a killed run writes its checkpoint."""
 
@@ -491,14 +499,11 @@ class LatticeRun:
         rows = np.asarray(self.force_rows, dtype=float)
         broken = self.state.n_beams - np.count_nonzero(self.state.alive)
         if self.setup.kind == "three_point_bending":
-            from mesolab.loading.geometry import bending_dimensions
-
             if loading.max_cmod is not None and rows[-1, 3] >= loading.max_cmod:
                 return "max_cmod"
             if self.opening is not None:
                 return self._should_stop_cmod(rows, broken)
-            dims = bending_dimensions(loading)
-            limit = loading.max_deflection or dims["depth"] / 200
+            limit = deflection_limit(loading)
             displacement, force = rows[:, 1], rows[:, 2]
         else:
             return self._should_stop_nm(rows, broken)
@@ -580,6 +585,30 @@ class LatticeRun:
             return "no_beams_left"
         return None
 
+    def _progress_measures(self, row: Row, stress: float) -> str:
+        """The test's state for a progress line: strain and stress, or for the tests
+        measured by forces the displacement and force of the loaded group."""
+        if not self.force_rows:
+            return f"strain {row.strain:.2e}, {stress / 1e6:.3g} MPa"
+        names = FORCE_HEADERS[self.setup.kind]
+        last = self.force_rows[-1]
+        return (f"{names[1].replace('_', ' ')} {last[1] * 1e3:.3g} mm, "
+                f"{names[2].replace('_', ' ')} {last[2] / 1e3:.3g} kN")
+
+    def step_bound(self) -> int:
+        """The most steps the run can take, for its progress bar and lines: to max_strain,
+        to the bending's max_deflection under deflection control, else max_steps (torsion,
+        CMOD control, Nooru-Mohamed's force-controlled shear). Its stop rule (the stress
+        or force falling below a fraction of its peak) usually ends it sooner."""
+        loading = self.scenario.loading
+        if (loading.test in ("torsion", "nooru_mohamed") or self.opening is not None):
+            return loading.max_steps
+        if loading.test == "three_point_bending":
+            limit = deflection_limit(loading)
+        else:
+            limit = loading.max_strain * self.setup.gauge_length
+        return min(loading.max_steps, int(np.ceil(limit / max(self.increment, 1e-300))))
+
     def run(self, resume: bool = False) -> dict:
         """Run to a stop rule; returns the summary (also written to summary.json)."""
         if resume:
@@ -591,11 +620,7 @@ class LatticeRun:
         every = self.scenario.output.every
         vtk_every = self.scenario.output.vtk_every
         loading = self.scenario.loading
-        expected = min(loading.max_steps,
-                       int(np.ceil(loading.max_strain * self.setup.gauge_length
-                                   / max(self.increment, 1e-300))))
-        if loading.test == "torsion":
-            expected = loading.max_steps
+        expected = self.step_bound()
         bar = tqdm(total=expected, initial=min(self.state.step, expected), unit="step",
                    disable=self.quiet or not sys.stderr.isatty(), dynamic_ncols=True,
                    desc="lattice")
@@ -632,7 +657,8 @@ class LatticeRun:
                     bar.set_postfix(stress=f"{stress / 1e6:.3g} MPa",
                                     broken=row.broken_beams, refresh=False)
                     if lines is not None:
-                        lines.update(self.state.step, row.strain, stress, row.broken_beams)
+                        lines.update(self.state.step, self._progress_measures(row, stress),
+                                     row.broken_beams)
                     if vtk_every and self.state.step % vtk_every == 0:
                         self.write_vtk()
                     self.wall_time = wall_before + time.perf_counter() - started

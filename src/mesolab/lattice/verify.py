@@ -140,9 +140,9 @@ def run_scenario(data: dict, out: Path) -> dict:
             resume = False
         summary = run.run(resume=resume)
         if summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
+            steps = f"{summary.get('steps', 0):,}".replace(",", " ")
             print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
-                  f"{summary.get('steps', 0):,} steps, {summary['wall_time_s']:.0f} s"
-                  .replace(",", " "), flush=True)
+                  f"{steps} steps, {summary['wall_time_s']:.0f} s", flush=True)
     _TALLY["runs"] += 1
     _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
     curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
