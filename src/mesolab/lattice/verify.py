@@ -42,7 +42,7 @@ THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (about 7 min on 2 "
+                        help="smaller specimens, coarser g, fewer seeds (7-11 min on 2 "
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
