@@ -574,18 +574,76 @@ def case_nooru_mohamed(out: Path, quick: bool) -> dict:
 
 
 def case_compression(out: Path, quick: bool) -> dict:
+    """Sect. 5.6: three-phase concrete (Table 5.6, 40 %) in uniaxial compression, smooth
+    edges, to a strain of 0.006.
+
+    What the thesis states (Figs. 5.26-5.27): "The material remains in the elastic
+    regime for about one third of the total strain ('A'), and afterwards the
+    inclination of the stress-strain curve becomes smaller. Corresponding Poisson's
+    ratio prior to the point 'A' remains below 0.4, (starting from 0.2). After the
+    material exceeds the elastic regime the Poisson's ratio dramatically increases, up
+    to value of 1." It names no compressive strength and no peak. Here 'A' is the first
+    removed beam (the beams are elastic up to their removal), Poisson's ratio is
+    -lateral / axial strain of the recorded curve, "dramatically" is read as more than
+    doubling from A to the end of the run, and the inclination as the tangent over the
+    last tenth of the run against the initial one. The third of the total strain is
+    shown, not checked: the run's end, not a failure, sets the total. The tensile
+    strength of the same specimen is shown beside the stress carried.
+    """
     size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
-    r = run_scenario(concrete(size, cell, 0.4, 1, test="compression", max_strain=0.006),
-                     out / "compression")
+    data = concrete(size, cell, 0.4, 1, test="compression", max_strain=0.006)
+    # the full mode's 10 cm at g = 1 mm needs 600 000 steps to 0.006 (Eq. 4.26 steps);
+    # the default max_steps (200 000) stopped it at 0.002
+    data["loading"]["max_steps"] = 2_000_000
+    r = run_scenario(data, out / "compression")
     t = run_scenario(concrete(size, cell, 0.4, 1), out / "tension")
-    ratio = abs(r["peak_stress"]) / t["peak_stress"]
-    rows = [f"compressive peak {abs(r['peak_stress']) / 1e6:.2f} MPa at strain "
-            f"{r['strain_at_peak']:.2e}; tensile peak {t['peak_stress'] / 1e6:.2f} MPa; "
-            f"ratio {ratio:.1f}"]
-    checks = [("compressive strength well above tensile (Sect. 5.6)", ratio > 3)]
+    curve = r["_curve"]
+    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
+    loaded = strain > 0
+    poisson = np.full(len(curve), np.nan)
+    poisson[loaded] = -curve[loaded, 3] / curve[loaded, 1]
+    broken = np.flatnonzero(curve[:, 4] > 0)
+    first = int(broken[0]) if len(broken) else len(curve) - 1
+    start = loaded & (strain <= 0.5 * strain[first])  # well inside the elastic regime
+    nu_start = float(np.median(poisson[start])) if start.any() else float("nan")
+    nu_a = float(np.nanmax(poisson[:first + 1])) if first > 0 else float("nan")
+    nu_end = float(poisson[-1])
+    tail = strain >= strain[-1] - 0.1 * strain[-1]
+    initial = float(np.polyfit(strain[start], stress[start], 1)[0]) if start.sum() > 1 \
+        else float("nan")
+    final = float(np.polyfit(strain[tail], stress[tail], 1)[0]) if tail.sum() > 1 \
+        else float("nan")
+    peak = int(np.argmax(stress))
+    peaked = peak < len(stress) - 1 and stress[-1] < 0.9 * stress[peak]
+    rows = [f"elastic up to the first removed beam ('A') at strain {strain[first]:.2e}, "
+            f"{strain[first] / strain[-1]:.2f} of the run's {strain[-1]:.2e} (thesis: about a "
+            f"third of the total strain; here the run's end sets the total)",
+            f"Poisson's ratio {nu_start:.2f} at the start, at most {nu_a:.2f} up to A, "
+            f"{nu_end:.2f} at the end of the run",
+            f"tangent over the last tenth of the run {final / 1e9:.1f} GPa against "
+            f"{initial / 1e9:.1f} GPa at the start ({final / initial:.2f})",
+            (f"compressive peak {stress[peak] / 1e6:.1f} MPa at strain {strain[peak]:.2e}"
+             if peaked else
+             f"no compressive peak by strain {strain[-1]:.2e} (stop: {r['stop_reason']}): "
+             f"{stress[-1] / 1e6:.1f} MPa carried, still rising; the columns between the "
+             f"splitting cracks carry on, as no beam breaks in compression (eps_max is "
+             f"abandoned in Sect. 5.1)")
+            + f"; tensile strength of the same specimen {t['peak_stress'] / 1e6:.2f} MPa"]
+    checks = [("Poisson's ratio starts near 0.2 (0.1-0.3; Sect. 5.6, Fig. 5.27)",
+               0.1 <= nu_start <= 0.3),
+              ("Poisson's ratio below 0.4 up to the end of the elastic regime A (Fig. 5.27)",
+               nu_a < 0.4),
+              ("Poisson's ratio rises dramatically after A: more than doubles by the end "
+               "(Fig. 5.27: up to 1)", nu_end > 2.0 * nu_a),
+              ("the inclination of the stress-strain curve becomes smaller after A "
+               "(Fig. 5.26; last tangent below 0.9 of the first)", final < 0.9 * initial)]
     return {"title": "Uniaxial compression, three-phase (Sect. 5.6)",
-            "thesis": "compressive strength about 10x the tensile one, inclined cracks",
-            "rows": rows, "checks": checks}
+            "thesis": "elastic for about a third of the total strain (A), then a smaller "
+                      "slope; Poisson's ratio from 0.2, below 0.4 up to A, then rising "
+                      "dramatically, up to 1 (Figs. 5.26-5.27); no compressive strength "
+                      "is given",
+            "rows": rows, "checks": checks,
+            "plot": [("compression", r)]}
 
 
 def case_tension_3d(out: Path, quick: bool) -> dict:
