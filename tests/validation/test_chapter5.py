@@ -46,3 +46,13 @@ def test_bending_small_beam_cracks_from_the_notch(tmp_path):
     elastic = result_rows[1: max(3, len(result_rows) // 4)]
     assert (elastic[:, 3] > 0).all()
     assert summary["cmod_at_peak"] > elastic[-1, 3]
+
+
+def test_compression_poisson_ratio_rises_from_0_2_after_the_elastic_regime(tmp_path):
+    """Sect. 5.6, Figs. 5.26-5.27, quick size (5 cm, g = 2 mm, 40 %, about 75 s):
+    Poisson's ratio from about 0.2, below 0.4 up to the first removal, then more than
+    doubling; the stress-strain slope falls after it. Measured: 0.18, 0.20, 0.60; 21.1
+    -> 13.4 GPa."""
+    result = verify.case_compression(tmp_path, quick=True)
+    for label, ok in result["checks"]:
+        assert ok, label
