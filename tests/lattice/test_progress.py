@@ -25,9 +25,9 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
     lines = ProgressLines("case/run", seconds=60.0, stream=stream, clock=clock)
     lines.start(step=1000, bound=101_000)
     clock.now += 30.0
-    assert not lines.update(2000, "strain 1.00e-04, 2.5 MPa", 0)  # too soon: nothing printed
+    assert not lines.update(2000, lambda: "strain 1.00e-04, 2.5 MPa", 0)  # too soon: nothing printed
     clock.now += 70.0  # 100 s after the start, 10 000 steps done: 100 steps/s
-    assert lines.update(11_000, "strain 2.20e-04, 5.25 MPa", 1234)
+    assert lines.update(11_000, lambda: "strain 2.20e-04, 5.25 MPa", 1234)
     text = stream.getvalue()
     assert text.count("\n") == 1
     assert text.startswith("mesolab: case/run step 11 000 / <= 101 000, strain 2.20e-04, "
@@ -36,7 +36,7 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
     assert text.rstrip().endswith("<= 15.0 min left")
     clock.now += 59.0
     # the interval counts from the last line
-    assert not lines.update(12_000, "strain 2.30e-04, 5.3 MPa", 1300)
+    assert not lines.update(12_000, lambda: "strain 2.30e-04, 5.3 MPa", 1300)
     with pytest.raises(ValueError, match="seconds"):
         ProgressLines("x", seconds=-1.0)
 
@@ -46,7 +46,7 @@ def test_a_resumed_run_rates_only_the_steps_of_this_invocation():
     lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)
     lines.start(step=50_000, bound=60_000)  # continued from a checkpoint at 50 000
     clock.now += 10.0
-    lines.update(51_000, "strain 0", 0)
+    lines.update(51_000, lambda: "strain 0", 0)
     assert ", 100 steps/s, <= 90 s left" in stream.getvalue()
 
 
@@ -69,7 +69,7 @@ def test_past_its_bound_a_line_gives_no_time_left():
     lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)
     lines.start(step=0, bound=1000)
     clock.now += 10.0
-    lines.update(1500, "strain 0", 0)
+    lines.update(1500, lambda: "strain 0", 0)
     assert stream.getvalue().rstrip().endswith("150 steps/s")
 
 

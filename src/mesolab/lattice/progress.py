@@ -8,9 +8,10 @@ or in CI, the bar is off and a run of hours would say nothing until it ends; ins
     mesolab: tension_3d/cube_10cm step 24 300 / <= 121 200, strain 1.60e-03, 11.9 MPa,
     6 240 broken, 11.0 min, 36.8 steps/s, <= 44 min left
 
-The step bound is the run's max_strain or max_steps, whichever comes first; the stop
-rule (the stress falling below a fraction of its peak) usually ends a run before it, so
-the time left is an upper bound, from the steps per second of this invocation.
+The step bound is the run's max_strain (a bending beam's max_deflection) or max_steps,
+whichever comes first (``LatticeRun.step_bound``); the stop rule (the stress falling
+below a fraction of its peak) usually ends a run before it, so the time left is an upper
+bound, from the steps per second of this invocation.
 """
 
 from __future__ import annotations
@@ -67,11 +68,12 @@ class ProgressLines:
         self.bound = int(bound)
         self.started = self.last = self.clock()
 
-    def update(self, step: int, measures: str, broken: int) -> bool:
+    def update(self, step: int, measures: Callable[[], str], broken: int) -> bool:
         """A line if ``seconds`` have passed since the last one; True when one was printed.
 
-        ``measures`` is the test's own state in words (``"strain 1.60e-03, 11.9 MPa"``,
-        ``"deflection 0.142 mm, force 11.2 kN"``).
+        ``measures`` returns the test's own state in words (``"strain 1.60e-03, 11.9
+        MPa"``, ``"deflection 0.142 mm, force 11.2 kN"``); it is called only for a line,
+        so the run loop formats nothing between lines.
         """
         now = self.clock()
         if now - self.last < self.seconds:
@@ -81,7 +83,7 @@ class ProgressLines:
         done = step - self.first_step
         rate = done / elapsed if elapsed > 0 else 0.0
         parts = [f"{self.prefix}: {self.label} step {step:,} / <= {self.bound:,}".replace(",", " "),
-                 measures, f"{broken:,} broken".replace(",", " "), _duration(elapsed)]
+                 measures(), f"{broken:,} broken".replace(",", " "), _duration(elapsed)]
         if rate > 0:
             parts.append(f"{rate:.3g} steps/s")
             if step < self.bound:

@@ -14,6 +14,7 @@ import json
 import signal
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -657,7 +658,8 @@ class LatticeRun:
                     bar.set_postfix(stress=f"{stress / 1e6:.3g} MPa",
                                     broken=row.broken_beams, refresh=False)
                     if lines is not None:
-                        lines.update(self.state.step, self._progress_measures(row, stress),
+                        lines.update(self.state.step,
+                                     partial(self._progress_measures, row, stress),
                                      row.broken_beams)
                     if vtk_every and self.state.step % vtk_every == 0:
                         self.write_vtk()
