@@ -193,3 +193,54 @@ def test_the_report_of_an_unfinished_suite_says_where_its_runs_stand(tmp_path):
                                        "0.000156 m, checkpointed; new started, nothing "
                                        "saved yet")
     assert verify.runs_state(tmp_path / "not_started") == ""
+
+
+def _case_recording_seeds(out, quick):
+    # module level, so that a --jobs worker can import it
+    seeds = verify.seeds_for((1, 2, 3))
+    (out / "seeds").write_text(",".join(map(str, seeds)))
+    return {"title": f"Case {out.name}", "thesis": "x", "rows": [], "checks": []}
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_seeds_option_sets_the_statistical_cases_seeds_in_every_process(tmp_path,
+                                                                        monkeypatch, jobs):
+    """``--seeds N`` gives the statistical cases seeds 1..N, in worker processes too; the
+    report says so and its reproduce lines carry the option; without it a case keeps its
+    own default. A count below 2 (no scatter can be measured) is refused before anything
+    is written."""
+    from mesolab.errors import InputError
+
+    monkeypatch.setattr(verify, "CASES", {"a": _case_recording_seeds,
+                                          "b": _case_recording_seeds})
+    with pytest.raises(InputError, match="--seeds must be an integer >= 2"):
+        verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only=None, seeds=1))
+    assert not (tmp_path / "report.md").exists()
+    args = argparse.Namespace(out=str(tmp_path), quick=True, only=None, jobs=jobs, seeds=5)
+    assert verify.run(args) == 0
+    assert [(tmp_path / n / "seeds").read_text() for n in "ab"] == ["1,2,3,4,5"] * 2
+    report = (tmp_path / "report.md").read_text()
+    assert "seeds 1-5 in the statistical cases" in report
+    assert "`mesolab verify --quick --seeds 5 --only a`" in report
+    assert verify._SEEDS["count"] is None                      # reset after the run
+    assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only="a",
+                                         overwrite=True)) == 0
+    assert (tmp_path / "a" / "seeds").read_text() == "1,2,3"
+
+
+def test_mean_error_is_the_standard_error_of_the_mean():
+    mean, error = verify.mean_error([1.0, 2.0, 3.0, 4.0])
+    assert mean == 2.5
+    assert error == pytest.approx(np.std([1, 2, 3, 4], ddof=1) / 2.0)
+    assert np.isnan(verify.mean_error([7.0])[1])
+
+
+def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
+    """A check's note: the difference of two seed sets' means with the combined standard
+    error (sqrt(se1^2 + se2^2)), scaled to the unit shown; and the middle half of a set."""
+    first, second = [9e6, 11e6, 10e6, 12e6], [8e6, 8e6, 9e6, 7e6]
+    se = np.hypot(np.std(first, ddof=1) / 2, np.std(second, ddof=1) / 2) / 1e6
+    assert verify.difference(first, second, 1e6, "MPa") == f"difference 2.50 +- {se:.2f} MPa"
+    assert verify.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
+    assert verify.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
+    assert verify.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"

@@ -57,6 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run up to N cases at once, in separate processes (default "
                              "1: each run then takes the threads when they are faster, "
                              "which on 2 cores was the quicker way)")
+    parser.add_argument("--seeds", type=int, default=None, metavar="N",
+                        help="run the statistical cases (tension_density, "
+                             "tension_grading, size_effect) with seeds 1..N instead of "
+                             "the mode's 3 (quick) or 2-3 (full): their trends lie within "
+                             "a few seeds' scatter (N >= 2)")
 
 
 def _toml_value(value) -> str:
@@ -89,6 +94,41 @@ _TALLY = {"runs": 0, "compute": 0.0}
 _SUITE = {"root": None}
 #: wall time between the progress lines of a running case, s (its runs are quiet)
 PROGRESS_SECONDS = 60.0
+#: set by :func:`run` for ``--seeds N``: the statistical cases' seed count (None: each
+#: case's default for the mode)
+_SEEDS = {"count": None}
+
+
+def seeds_for(default: tuple[int, ...]) -> tuple[int, ...]:
+    """The seeds of a statistical case: 1..N under ``--seeds N``, else ``default``."""
+    count = _SEEDS["count"]
+    return tuple(range(1, count + 1)) if count else default
+
+
+def difference(first, second, scale: float = 1.0, unit: str = "",
+               decimals: int = 2) -> str:
+    """``first - second`` of two seed sets' means with its standard error, as a check's
+    note: ``"difference 0.35 +- 0.41 MPa"`` (``scale`` divides both; NaN error for
+    single runs). Tells a trend resolved by its seeds from one inside their scatter."""
+    (a, a_error), (b, b_error) = mean_error(first), mean_error(second)
+    error = float(np.hypot(a_error, b_error))
+    return (f"difference {(a - b) / scale:.{decimals}f} +- {error / scale:.{decimals}f}"
+            + (f" {unit}" if unit else ""))
+
+
+def quartiles(values) -> str:
+    """The middle half of a seed set's values, ``"quartiles 0.24-2.12"``: the spread a
+    median ductility comes with (its values range over two decades between seeds)."""
+    low, high = np.nanpercentile(np.asarray(values, dtype=float), [25, 75])
+    return f"quartiles {low:.2f}-{high:.2f}"
+
+
+def mean_error(values) -> tuple[float, float]:
+    """Mean and its standard error (sample std / sqrt(n); NaN for one value)."""
+    values = np.asarray(values, dtype=float)
+    error = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else \
+        float("nan")
+    return float(np.mean(values)), error
 
 
 def _run_label(out: Path) -> str:
@@ -175,6 +215,7 @@ def case_tension_density(out: Path, quick: bool) -> dict:
     # g = 2 mm, three seeds (one coarse run is dominated by where its few cracks fall);
     # full: 10 x 10 cm, g = 1 mm (~3 min a run on one core), two seeds.
     size, cell, seeds = ((0.05, 0.05), 0.002, (1, 2, 3)) if quick else ((0.1, 0.1), 0.001, (1, 2))
+    seeds = seeds_for(seeds)
     fractions = (0.25, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
 
     def literal(data: dict, summary: dict) -> tuple[float, float, int]:
@@ -212,6 +253,10 @@ def case_tension_density(out: Path, quick: bool) -> dict:
         return [float(np.mean([row[column] for row in table if row[0] == f]))
                 for f in fractions]
 
+    def column(index: int, which: int) -> list[float]:
+        # one measure over the seeds of fractions[which]
+        return [row[index] for row in table if row[0] == fractions[which]]
+
     strength, strain, nonlin, bond = mean(2), mean(3), mean(4), mean(6)
     per_beam = mean(8)
     # ductility (Sect. 5.1: post- over pre-peak energy) by the median: a run whose stress
@@ -219,15 +264,23 @@ def case_tension_density(out: Path, quick: bool) -> dict:
     duct = [float(np.nanmedian([row[10] for row in table if row[0] == f]))
             if any(np.isfinite(row[10]) for row in table if row[0] == f) else float("nan")
             for f in fractions]
-    scatter = [float(np.std([row[2] for row in table if row[0] == f])) for f in fractions]
-    rows += [(f"mean of {len(seeds)} at fraction {f}: peak stress {s / 1e6:.2f} MPa "
-              f"({p / 1e6:.2f} MPa per beam by Eq. 4.24), strain at peak {e:.2e}, "
-              f"non-linearity {n:.2f}, bond share {b:.2f}")
-             for f, s, p, e, n, b in zip(fractions, strength, per_beam, strain, nonlin,
-                                         bond, strict=True)]
-    rows += [f"fraction {f}: median ductility {u:.2f}, strength scatter (std over "
-             f"{len(seeds)} seeds) {sd / 1e6:.2f} MPa"
-             for f, u, sd in zip(fractions, duct, scatter, strict=True)]
+    # the sample std (ddof 1) and, beside each mean and std, its standard error: with a
+    # few seeds most of Sect. 5.3's differences are inside it (--seeds N)
+    levels = range(len(fractions))
+    scatter = [float(np.std(column(2, i), ddof=1)) for i in levels]
+    errors = {index: [mean_error(column(index, i))[1] for i in levels]
+              for index in (2, 3, 4)}
+    rows += [(f"mean of {len(seeds)} at fraction {f}: peak stress {s / 1e6:.2f} "
+              f"+- {se / 1e6:.2f} MPa ({p / 1e6:.2f} MPa per beam by Eq. 4.24), strain at "
+              f"peak {e:.2e} +- {ee:.1e}, non-linearity {n:.2f} +- {ne:.2f}, bond share "
+              f"{b:.2f} (+- one standard error of the mean)")
+             for f, s, se, p, e, ee, n, ne, b in zip(
+                 fractions, strength, errors[2], per_beam, strain, errors[3], nonlin,
+                 errors[4], bond, strict=True)]
+    rows += [f"fraction {f}: median ductility {u:.2f} ({quartiles(column(10, i))}), "
+             f"strength scatter (sample std over {len(seeds)} seeds) {sd / 1e6:.2f} +- "
+             f"{sd / np.sqrt(2 * (len(seeds) - 1)) / 1e6:.2f} MPa"
+             for i, (f, u, sd) in enumerate(zip(fractions, duct, scatter, strict=True))]
     if quick:
         rows.append("quick mode's 5 x 5 cm, g = 2 mm specimen overestimates the peak strain "
                     "at low density (the size and g both matter; 10 x 10 cm, g = 1 mm is "
@@ -243,9 +296,11 @@ def case_tension_density(out: Path, quick: bool) -> dict:
          f"(Eq. 4.24 per crossing beam, seed means {min(per_beam) / 1e6:.2f}-"
          f"{max(per_beam) / 1e6:.2f} MPa within {order[0]:.2f}-{order[1]:.1f} MPa)",
          all(order[0] * 1e6 <= s <= order[1] * 1e6 for s in per_beam)),
-        ("strength falls with aggregate density (Sect. 5.3, seed means)",
+        (f"strength falls with aggregate density (Sect. 5.3, seed means; lowest minus "
+         f"highest density: {difference(column(2, 0), column(2, -1), 1e6, 'MPa')})",
          strength[-1] < strength[0]),
-        ("pre-peak non-linearity falls with density (Sect. 5.3, seed means)",
+        (f"pre-peak non-linearity falls with density (Sect. 5.3, seed means; "
+         f"{difference(column(4, 0), column(4, -1))})",
          nonlin[-1] < nonlin[0]),
         ("bond fracture dominates at high density (Sect. 5.3)", bond[-1] > 0.5),
         ("peak strain 0.0002-0.0006 (Sect. 5.3, seed means)",
@@ -254,7 +309,8 @@ def case_tension_density(out: Path, quick: bool) -> dict:
         # density increases. The vertical strain corresponding to the peak increases
         # with decreasing particle density"; "the scatter of the material strength
         # increases with decreasing particle density"
-        ("peak strain rises as the density falls (Sect. 5.3, seed means)",
+        (f"peak strain rises as the density falls (Sect. 5.3, seed means; "
+         f"{difference(column(3, 0), column(3, -1), 1e-4, 'x 1e-4')})",
          strain[0] > strain[-1]),
         ("ductility rises with density (Sect. 5.3, seed medians)", duct[-1] > duct[0]),
         (f"strength scatter grows as the density falls (Sect. 5.3, std over "
@@ -279,6 +335,7 @@ def case_tension_grading(out: Path, quick: bool) -> dict:
     decreasing mean aggregate diameter." Same specimens as the density case, 50 %.
     """
     size, cell, seeds = ((0.05, 0.05), 0.002, (1, 2, 3)) if quick else ((0.1, 0.1), 0.001, (1, 2))
+    seeds = seeds_for(seeds)
     gradings = (("fig5.17", (0.002, 0.008), 3.5), ("fig5.18", (0.002, 0.016), 12.0))
     table, runs = [], {}
     for grading, d_range, d50 in gradings:
@@ -292,16 +349,27 @@ def case_tension_grading(out: Path, quick: bool) -> dict:
             f"{e:.2e}, pre-peak non-linearity {n:.2f}, bond share of broken {b:.2f}"
             for d, seed, s, e, n, b in table]
 
+    def values(d50: float, column: int) -> list[float]:
+        # one measure over the seeds of one grading
+        return [row[column] for row in table if row[0] == d50]
+
     def mean(d50: float, column: int) -> float:
-        return float(np.mean([row[column] for row in table if row[0] == d50]))
+        return mean_error(values(d50, column))[0]
+
+    def error(d50: float, column: int) -> float:
+        return mean_error(values(d50, column))[1]
 
     small, large = gradings[0][2], gradings[1][2]
     rows += [f"mean of {len(seeds)} at d50 = {d:.1f} mm: peak stress "
-             f"{mean(d, 2) / 1e6:.2f} MPa, strain at peak {mean(d, 3):.2e}, "
-             f"non-linearity {mean(d, 4):.2f}" for d in (small, large)]
-    checks = [("strength falls with decreasing d50 (Sect. 5.3, seed means)",
+             f"{mean(d, 2) / 1e6:.2f} +- {error(d, 2) / 1e6:.2f} MPa, strain at peak "
+             f"{mean(d, 3):.2e} +- {error(d, 3):.1e}, non-linearity {mean(d, 4):.2f} +- "
+             f"{error(d, 4):.2f} (+- one standard error of the mean)"
+             for d in (small, large)]
+    checks = [(f"strength falls with decreasing d50 (Sect. 5.3, seed means; d50 3.5 minus "
+               f"12 mm: {difference(values(small, 2), values(large, 2), 1e6, 'MPa')})",
                mean(small, 2) < mean(large, 2)),
-              ("pre-peak non-linearity falls with decreasing d50 (Sect. 5.3, seed means)",
+              (f"pre-peak non-linearity falls with decreasing d50 (Sect. 5.3, seed "
+               f"means; {difference(values(small, 4), values(large, 4))})",
                mean(small, 4) < mean(large, 4))]
     return {"title": "Three-phase tension vs mean aggregate size (Sect. 5.3, Figs. 5.17-5.18)",
             "thesis": "strength and pre-peak non-linearity decrease with decreasing mean "
@@ -315,7 +383,7 @@ def case_size_effect(out: Path, quick: bool) -> dict:
     from mesolab.analysis.size_effect import fit_size_effect, plot_size_effect
 
     sizes = (0.03, 0.05, 0.08) if quick else (0.05, 0.1, 0.2)
-    seeds = (1, 2, 3)
+    seeds = seeds_for((1, 2, 3))
     cell = 0.002 if quick else 0.001
     results = []
     for d in sizes:
@@ -337,19 +405,33 @@ def case_size_effect(out: Path, quick: bool) -> dict:
     rows = [f"D = {d * 1e3:.0f} mm, seed {seed}: peak {s / 1e6:.2f} MPa at strain {e:.2e}, "
             f"ductility {u:.2f} (post/pre-peak energy; strain ratio {v:.2f}), work of "
             f"fracture {w:.0f} N/m" for d, seed, s, u, e, w, v in results]
-    rows += [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} MPa, median ductility "
-             f"{duct[d]:.2f}, median work of fracture {energy[d]:.0f} N/m ({len(seeds)} "
-             "seeds)" for d in sizes]
+    error = {d: mean_error([r[2] for r in results if r[0] == d])[1] for d in sizes}
+    rows += [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} +- {error[d] / 1e6:.2f} "
+             f"MPa (one standard error), median ductility {duct[d]:.2f} "
+             f"({quartiles([r[3] for r in results if r[0] == d])}), median work of "
+             f"fracture {energy[d]:.0f} N/m ({len(seeds)} seeds)" for d in sizes]
+    if quick and len(seeds) < 30:
+        # measured with --seeds 30 (docs/verification.md): the three seeds' PASS was luck
+        rows.append(f"{len(seeds)} seeds do not decide the ductility trend: over seeds 1-30 "
+                    "(--seeds 30) the median ductility of these quick sizes rises with size, "
+                    "against Sect. 5.4, while the strength's size effect holds and D0 is "
+                    "resolved (docs/verification.md, 2026-12-14)")
     fit_ok = False
     try:
         fit = fit_size_effect(size, strength)
         plot_size_effect(size, strength, fit, out / "size_effect.png")
         rows.append(f"Eq. 3.6 fit: B f_t = {fit.b_ft / 1e6:.3g} MPa, D0 = "
                     f"{fit.d0 * 1e3:.3g} mm (+- {fit.d0_error * 1e3:.2g} mm)")
+        if not fit.d0_error < fit.d0:
+            rows.append("D0 is not resolved by these strengths: its standard error is "
+                        "larger than D0 itself (more seeds: --seeds N)")
         fit_ok = True
     except Exception as error:  # e.g. strengths that do not fall with size
         rows.append(f"Eq. 3.6 fit not possible: {error}")
-    checks = [("smaller specimens stronger (Sect. 5.4)", mean[sizes[0]] > mean[sizes[-1]]),
+    smallest, largest = ([r[2] for r in results if r[0] == d] for d in (sizes[0], sizes[-1]))
+    checks = [(f"smaller specimens stronger (Sect. 5.4; smallest minus largest: "
+               f"{difference(smallest, largest, 1e6, 'MPa')})",
+               mean[sizes[0]] > mean[sizes[-1]]),
               ("smaller specimens more ductile (Sect. 5.4)", duct[sizes[0]] > duct[sizes[-1]]),
               # Sect. 5.4 "In turn, the fracture energy decreases" (with decreasing size);
               # Ch. 6: "an increase of fracture energy with size"
@@ -775,6 +857,9 @@ def run(args) -> int:
     jobs = getattr(args, "jobs", 1)
     if not (isinstance(jobs, int) and jobs >= 1):
         raise InputError(f"--jobs must be an integer >= 1 (got {jobs!r})")
+    seeds = getattr(args, "seeds", None)
+    if seeds is not None and not (isinstance(seeds, int) and seeds >= 2):
+        raise InputError(f"--seeds must be an integer >= 2 (got {seeds!r})")
     if resume and overwrite:
         raise InputError("--resume and --overwrite exclude each other (got both)")
     if out.exists() and not out.is_dir():
@@ -784,26 +869,31 @@ def run(args) -> int:
                          "to continue it, --overwrite, or another folder")
     out.mkdir(parents=True, exist_ok=True)
     _RESUME["active"] = bool(resume)
+    _SEEDS["count"] = seeds
     try:
         return _run_cases(out, names, args.quick, jobs)
     finally:
         _RESUME["active"] = False
+        _SEEDS["count"] = None
 
 
 def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
-             threads: int | None = None) -> dict:
+             threads: int | None = None, seeds: int | None = None) -> dict:
     """Run one case into ``out/name`` and return its report section.
 
     Returns ``{"lines": [...], "failures": n, "compute": s}``: the Markdown section, the
     number of failed checks and the summed compute time of its runs. This is what a
     ``--jobs`` worker process runs (``function`` is passed, not looked up, so that a
-    case defined elsewhere runs the same); ``threads`` sets that process's Numba threads.
+    case defined elsewhere runs the same); ``threads`` sets that process's Numba threads
+    and ``seeds`` its statistical cases' seed count (``--seeds``; None keeps the one set).
     """
     if threads is not None:
         import numba
 
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     _RESUME.update(active=bool(resume) or _RESUME["active"], reused=0)
+    if seeds is not None:
+        _SEEDS["count"] = seeds
     _TALLY.update(runs=0, compute=0.0)
     _SUITE["root"] = out
     started = time.perf_counter()
@@ -831,9 +921,14 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     lines += ["", f"Wall time: {wall:.0f} s{reused}; compute time of its "
               f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
               "summary.json times, read-back runs included). Reproduce: `mesolab "
-              f"verify {'--quick ' if quick else ''}--only {name}`.", ""]
+              f"verify {'--quick ' if quick else ''}{_seeds_option()}--only {name}`.", ""]
     print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
     return {"lines": lines, "failures": failures, "compute": _TALLY["compute"]}
+
+
+def _seeds_option() -> str:
+    """The ``--seeds N`` of the command line that reproduces a report, or nothing."""
+    return f"--seeds {_SEEDS['count']} " if _SEEDS["count"] else ""
 
 
 def runs_state(case_dir: Path) -> str:
@@ -863,7 +958,9 @@ def runs_state(case_dir: Path) -> str:
 
 def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
     header = ["# mesolab verify: Chapter 5 of the thesis", "",
-              f"Mode: {'quick' if quick else 'full'}. Each run's scenario is "
+              f"Mode: {'quick' if quick else 'full'}"
+              + (f", seeds 1-{_SEEDS['count']} in the statistical cases" if _SEEDS["count"]
+                 else "") + ". Each run's scenario is "
               "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
               "mesolab's normalisation (elastic slope = E); compare trends and strains "
               "with the thesis, not its MPa values.", ""]
@@ -921,7 +1018,8 @@ def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections:
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         pending = {pool.submit(run_case, CASES[name], out, name, quick,
-                               _RESUME["active"], threads): name for name in names}
+                               _RESUME["active"], threads, _SEEDS["count"]): name
+                   for name in names}
         try:
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
