@@ -258,7 +258,7 @@ def test_one_phase_tension_strength_peak_strain_and_ductility_grow_with_lc(tmp_p
     eps_min = 0.0002): l_c = 0 vs 2 g. Ductility here is the post-peak strain, from the
     peak to where the stress falls for good below half of it. Measured: 2.87 -> 5.77 MPa,
     1.5e-4 -> 2.9e-4, post-peak strain 8e-7 -> 5e-5 (about 60 s)."""
-    from mesolab.lattice import verify
+    from mesolab.lattice import verify_runs
 
     results = {}
     for factor in (0, 2):
@@ -269,7 +269,7 @@ def test_one_phase_tension_strength_peak_strain_and_ductility_grow_with_lc(tmp_p
                 "output": {"every": 10, "vtk_every": 0}}
         if factor:
             data["nonlocal"] = {"length": factor * 0.002}
-        summary = verify.run_scenario(data, tmp_path / f"lc{factor}")
+        summary = verify_runs.run_scenario(data, tmp_path / f"lc{factor}")
         strain, stress = summary["_curve"][:, 1], summary["_curve"][:, 2]
         peak = int(np.argmax(stress))
         assert stress[-1] < 0.5 * stress[peak]  # the softening branch was recorded

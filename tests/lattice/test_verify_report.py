@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 import pytest
 
-from mesolab.lattice import verify
+from mesolab.lattice import verify, verify_cases, verify_runs
 
 
 def test_report_keeps_finished_cases_when_the_suite_is_interrupted(tmp_path, monkeypatch):
@@ -169,7 +169,7 @@ def test_a_case_reports_the_progress_of_its_runs_by_name(tmp_path, monkeypatch, 
     """verify's runs are quiet, but an hours-long full case still says where it is: a
     line per interval naming the run relative to the suite folder, and a closing line
     for a run that lasted an interval or more."""
-    monkeypatch.setattr(verify, "PROGRESS_SECONDS", 0.0)
+    monkeypatch.setattr(verify_runs, "PROGRESS_SECONDS", 0.0)
     monkeypatch.setitem(verify._SUITE, "root", tmp_path)
     verify.run_scenario(_small(), tmp_path / "case" / "run_1")
     lines = capsys.readouterr().out.splitlines()
@@ -197,7 +197,7 @@ def test_the_report_of_an_unfinished_suite_says_where_its_runs_stand(tmp_path):
 
 def _case_recording_seeds(out, quick):
     # module level, so that a --jobs worker can import it
-    seeds = verify.seeds_for((1, 2, 3))
+    seeds = verify_runs.seeds_for((1, 2, 3))
     (out / "seeds").write_text(",".join(map(str, seeds)))
     return {"title": f"Case {out.name}", "thesis": "x", "rows": [], "checks": []}
 
@@ -229,10 +229,10 @@ def test_seeds_option_sets_the_statistical_cases_seeds_in_every_process(tmp_path
 
 
 def test_mean_error_is_the_standard_error_of_the_mean():
-    mean, error = verify.mean_error([1.0, 2.0, 3.0, 4.0])
+    mean, error = verify_cases.mean_error([1.0, 2.0, 3.0, 4.0])
     assert mean == 2.5
     assert error == pytest.approx(np.std([1, 2, 3, 4], ddof=1) / 2.0)
-    assert np.isnan(verify.mean_error([7.0])[1])
+    assert np.isnan(verify_cases.mean_error([7.0])[1])
 
 
 def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
@@ -240,7 +240,7 @@ def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
     error (sqrt(se1^2 + se2^2)), scaled to the unit shown; and the middle half of a set."""
     first, second = [9e6, 11e6, 10e6, 12e6], [8e6, 8e6, 9e6, 7e6]
     se = np.hypot(np.std(first, ddof=1) / 2, np.std(second, ddof=1) / 2) / 1e6
-    assert verify.difference(first, second, 1e6, "MPa") == f"difference 2.50 +- {se:.2f} MPa"
-    assert verify.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
-    assert verify.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
-    assert verify.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"
+    assert verify_cases.difference(first, second, 1e6, "MPa") == f"difference 2.50 +- {se:.2f} MPa"
+    assert verify_cases.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
+    assert verify_cases.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
+    assert verify_cases.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"

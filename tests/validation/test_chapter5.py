@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from mesolab.lattice import verify
+from mesolab.lattice import verify_cases, verify_runs
 
 pytestmark = pytest.mark.validation
 
@@ -19,7 +19,7 @@ def test_nooru_mohamed_4c_crack_shape_depends_on_p(tmp_path):
     peak of a shear-only run at F_T = 0; 4c holds F_s,max; the thesis's 27.38 kN scaled
     by size was 0.1-0.2 of the model's capacity and gave cracks along the notch line
     for both p)."""
-    result = verify.case_nooru_mohamed(tmp_path, quick=True)
+    result = verify_cases.case_nooru_mohamed(tmp_path, quick=True)
     for p in (0.6, 0.001):
         summary = json.loads((tmp_path / f"p{p}" / "summary.json").read_text())
         assert summary["control_phase"] == "hold"
@@ -31,14 +31,14 @@ def test_nooru_mohamed_4c_crack_shape_depends_on_p(tmp_path):
 
 def test_nonlocal_length_raises_strength_and_peak_strain(tmp_path):
     """Sect. 5.5: strength and peak strain grow with l_c."""
-    result = verify.case_nonlocal(tmp_path, quick=True)
+    result = verify_cases.case_nonlocal(tmp_path, quick=True)
     checks = dict(result["checks"])
     assert checks["strength grows with l_c (Sect. 5.5)"]
     assert checks["peak strain grows with l_c (Sect. 5.5)"]
 
 
 def test_bending_small_beam_cracks_from_the_notch(tmp_path):
-    summary = verify.run_scenario(verify.bending(0.04, 0.004), tmp_path / "beam")
+    summary = verify_runs.run_scenario(verify_cases.bending(0.04, 0.004), tmp_path / "beam")
     assert summary["peak_force"] > 0
     result_rows = summary["_curve"]
     assert result_rows.shape[1] == 4  # step, deflection, force, cmod
@@ -53,6 +53,6 @@ def test_compression_poisson_ratio_rises_from_0_2_after_the_elastic_regime(tmp_p
     Poisson's ratio from about 0.2, below 0.4 up to the first removal, then more than
     doubling; the stress-strain slope falls after it. Measured: 0.18, 0.20, 0.60; 21.1
     -> 13.4 GPa."""
-    result = verify.case_compression(tmp_path, quick=True)
+    result = verify_cases.case_compression(tmp_path, quick=True)
     for label, ok in result["checks"]:
         assert ok, label

@@ -83,7 +83,7 @@ def nonlinearity(summary: dict, detail: bool = False):
     top (low density: diffuse de-bonding keeps the matrix loaded), and that whole part
     is pre-peak. Where two maxima nearly tie (5 x 5 cm, g = 2 mm, 50 %, seed 1: 7.82 MPa
     at 3.4e-4 and 7.88 MPa at 6.8e-4) the value jumps (0.01 or 0.50); see the mean over
-    seeds in ``mesolab.lattice.verify.case_tension_density``.
+    seeds in ``mesolab.lattice.verify_cases.case_tension_density``.
 
     With ``detail`` a dict: ``nonlinearity`` and ``broken_before`` (beams removed up to
     the peak: the pre-peak micro-cracking itself).

@@ -1,0 +1,678 @@
+"""The Chapter 5 cases of ``mesolab verify`` (Sect. 5.3-5.8), each beside the thesis.
+
+A case builds ordinary lattice scenarios (the builders :func:`concrete`,
+:func:`bending`, :func:`nooru_mohamed`), runs them through
+:func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
+of measured values, the thesis's statement, and checks (label, passed) where the thesis
+gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
+statistical cases (tension_density, tension_grading, size_effect) take their seeds
+from :func:`~mesolab.lattice.verify_runs.seeds_for` (``--seeds N``) and state each
+trend with its standard error.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mesolab.analysis.cracks import crack_spread
+from mesolab.analysis.curves import (
+    bond_share,
+    ductility,
+    energy_ductility,
+    nonlinearity,
+    work_of_fracture,
+)
+from mesolab.lattice.verify_runs import run_scenario, seeds_for
+
+ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
+
+#: Sect. 5.3: "The uniaxial tensile strength changes between 0.7 - 1.7 MPa", MPa
+THESIS_TENSILE_STRENGTH = (0.7, 1.7)
+#: Sect. 5.7: peak forces of the D = 80 and 160 mm notched beams, 40 mm thick, N
+THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
+
+
+# -- statistics of a seed set, for the report ---------------------------------------
+def difference(first, second, scale: float = 1.0, unit: str = "",
+               decimals: int = 2) -> str:
+    """``first - second`` of two seed sets' means with its standard error, as a check's
+    note: ``"difference 0.35 +- 0.41 MPa"`` (``scale`` divides both; NaN error for
+    single runs). Tells a trend resolved by its seeds from one inside their scatter."""
+    (a, a_error), (b, b_error) = mean_error(first), mean_error(second)
+    error = float(np.hypot(a_error, b_error))
+    return (f"difference {(a - b) / scale:.{decimals}f} +- {error / scale:.{decimals}f}"
+            + (f" {unit}" if unit else ""))
+
+
+def quartiles(values) -> str:
+    """The middle half of a seed set's values, ``"quartiles 0.24-2.12"``: the spread a
+    median ductility comes with (its values range over two decades between seeds)."""
+    low, high = np.nanpercentile(np.asarray(values, dtype=float), [25, 75])
+    return f"quartiles {low:.2f}-{high:.2f}"
+
+
+def mean_error(values) -> tuple[float, float]:
+    """Mean and its standard error (sample std / sqrt(n); NaN for one value)."""
+    values = np.asarray(values, dtype=float)
+    error = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else \
+        float("nan")
+    return float(np.mean(values)), error
+
+
+# -- scenario builders and the cases ---------------------------------------------------
+def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
+             max_strain=0.002, every=100, dimension=2, grading="fig5.17"):
+    return {
+        "specimen": {"dimension": dimension, "size": list(size), "cell": cell, "seed": seed},
+        "phases": {"preset": "three-phase"},
+        "aggregates": {"grading": grading, "fraction": fraction, "d_min": d_range[0],
+                       "d_max": d_range[1], "seed": seed},
+        "loading": {"test": test, "max_strain": max_strain,
+                    "stop_at_fraction_of_peak": 0.2},
+        "output": {"every": every, "vtk_every": 0},
+    }
+
+
+# -- the cases ---------------------------------------------------------------------------
+def case_tension_density(out: Path, quick: bool) -> dict:
+    from mesolab.analysis.stress import thesis_stress_from_calibrated
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    # The thesis: 200 x 200 mm, g = 1 mm, 25 % and 50 %, five runs each. Quick: 5 x 5 cm,
+    # g = 2 mm, three seeds (one coarse run is dominated by where its few cracks fall);
+    # full: 10 x 10 cm, g = 1 mm (~3 min a run on one core), two seeds.
+    size, cell, seeds = ((0.05, 0.05), 0.002, (1, 2, 3)) if quick else ((0.1, 0.1), 0.001, (1, 2))
+    seeds = seeds_for(seeds)
+    fractions = (0.25, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
+
+    def literal(data: dict, summary: dict) -> tuple[float, float, int]:
+        # Eq. 4.24 as printed (F/A = sum k_l E eps |n.n_A| over the crossing beams) and
+        # per crossing beam, at the peak; the section is rebuilt from the same scenario
+        # (deterministic) because the run keeps its gauge to itself.
+        scenario = parse_scenario(data)
+        specimen, materials, phase = materials_and_phases(scenario)
+        gauge = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                           specimen=specimen).gauge
+        factor, count = summary["stress_scale_lambda"], len(gauge.section)
+        total = thesis_stress_from_calibrated(summary["peak_stress"], factor, gauge.k_sum)
+        return total, total / count, count
+
+    table = []
+    runs = {}
+    for f in fractions:
+        for seed in seeds:
+            data = concrete(size, cell, f, seed)
+            r = run_scenario(data, out / f"fraction_{f}" / f"seed_{seed}")
+            total, per_beam, count = literal(data, r)
+            detail = nonlinearity(r, detail=True)
+            table.append((f, seed, r["peak_stress"], r["strain_at_peak"],
+                          detail["nonlinearity"], detail["broken_before"], bond_share(r),
+                          total, per_beam, count, energy_ductility(r), ductility(r)))
+            runs.setdefault(f, r)
+    rows = [(f"fraction {f}, seed {seed}: peak stress {s / 1e6:.2f} MPa (Eq. 4.24 literal: "
+             f"{t / 1e6:.1f} MPa over {c} beams, {p / 1e6:.2f} MPa per beam), strain at "
+             f"peak {e:.2e}, pre-peak non-linearity {n:.2f} ({k} beams broken before the "
+             f"peak), bond share of broken {b:.2f}, ductility {u:.2f} (post/pre-peak "
+             f"energy; strain at half the peak over strain at peak {v:.2f})")
+            for f, seed, s, e, n, k, b, t, p, c, u, v in table]
+
+    def mean(column: int) -> list[float]:
+        return [float(np.mean([row[column] for row in table if row[0] == f]))
+                for f in fractions]
+
+    def column(index: int, which: int) -> list[float]:
+        # one measure over the seeds of fractions[which]
+        return [row[index] for row in table if row[0] == fractions[which]]
+
+    strength, strain, nonlin, bond = mean(2), mean(3), mean(4), mean(6)
+    per_beam = mean(8)
+    # ductility (Sect. 5.1: post- over pre-peak energy) by the median: a run whose stress
+    # climbs to a late second peak has a small one and would swing a mean
+    duct = [float(np.nanmedian([row[10] for row in table if row[0] == f]))
+            if any(np.isfinite(row[10]) for row in table if row[0] == f) else float("nan")
+            for f in fractions]
+    # the sample std (ddof 1) and, beside each mean and std, its standard error: with a
+    # few seeds most of Sect. 5.3's differences are inside it (--seeds N)
+    levels = range(len(fractions))
+    scatter = [float(np.std(column(2, i), ddof=1)) for i in levels]
+    errors = {index: [mean_error(column(index, i))[1] for i in levels]
+              for index in (2, 3, 4)}
+    rows += [(f"mean of {len(seeds)} at fraction {f}: peak stress {s / 1e6:.2f} "
+              f"+- {se / 1e6:.2f} MPa ({p / 1e6:.2f} MPa per beam by Eq. 4.24), strain at "
+              f"peak {e:.2e} +- {ee:.1e}, non-linearity {n:.2f} +- {ne:.2f}, bond share "
+              f"{b:.2f} (+- one standard error of the mean)")
+             for f, s, se, p, e, ee, n, ne, b in zip(
+                 fractions, strength, errors[2], per_beam, strain, errors[3], nonlin,
+                 errors[4], bond, strict=True)]
+    rows += [f"fraction {f}: median ductility {u:.2f} ({quartiles(column(10, i))}), "
+             f"strength scatter (sample std over {len(seeds)} seeds) {sd / 1e6:.2f} +- "
+             f"{sd / np.sqrt(2 * (len(seeds) - 1)) / 1e6:.2f} MPa"
+             for i, (f, u, sd) in enumerate(zip(fractions, duct, scatter, strict=True))]
+    if quick:
+        rows.append("quick mode's 5 x 5 cm, g = 2 mm specimen overestimates the peak strain "
+                    "at low density (the size and g both matter; 10 x 10 cm, g = 1 mm is "
+                    "inside 0.0002-0.0006: docs/concrete.md, Sect. 5.3 part)")
+    # The thesis's MPa are on its own stress scale: Eq. 4.24 summed per crossing beam
+    # (the 2007 StrainRecorder sums eps |n_y| k_l, so a beam's share is k_l E eps, with
+    # k_l = 0.07-0.3), not on a scale whose elastic slope is E. "Of the order of" is
+    # read as within half a decade (a factor sqrt(10)) of the reported range.
+    low, high = THESIS_TENSILE_STRENGTH
+    order = (low / np.sqrt(10.0), high * np.sqrt(10.0))
+    checks = [
+        (f"strength of the order of {low:.1f}-{high:.1f} MPa on the thesis's stress scale "
+         f"(Eq. 4.24 per crossing beam, seed means {min(per_beam) / 1e6:.2f}-"
+         f"{max(per_beam) / 1e6:.2f} MPa within {order[0]:.2f}-{order[1]:.1f} MPa)",
+         all(order[0] * 1e6 <= s <= order[1] * 1e6 for s in per_beam)),
+        (f"strength falls with aggregate density (Sect. 5.3, seed means; lowest minus "
+         f"highest density: {difference(column(2, 0), column(2, -1), 1e6, 'MPa')})",
+         strength[-1] < strength[0]),
+        (f"pre-peak non-linearity falls with density (Sect. 5.3, seed means; "
+         f"{difference(column(4, 0), column(4, -1))})",
+         nonlin[-1] < nonlin[0]),
+        ("bond fracture dominates at high density (Sect. 5.3)", bond[-1] > 0.5),
+        ("peak strain 0.0002-0.0006 (Sect. 5.3, seed means)",
+         all(2e-4 <= e <= 6e-4 for e in strain)),
+        # the rest of Sect. 5.3's trends: "the material ductility increases when the
+        # density increases. The vertical strain corresponding to the peak increases
+        # with decreasing particle density"; "the scatter of the material strength
+        # increases with decreasing particle density"
+        (f"peak strain rises as the density falls (Sect. 5.3, seed means; "
+         f"{difference(column(3, 0), column(3, -1), 1e-4, 'x 1e-4')})",
+         strain[0] > strain[-1]),
+        ("ductility rises with density (Sect. 5.3, seed medians)", duct[-1] > duct[0]),
+        (f"strength scatter grows as the density falls (Sect. 5.3, std over "
+         f"{len(seeds)} seeds)", scatter[0] > scatter[-1]),
+    ]
+    return {"title": "Three-phase tension vs aggregate density (Sect. 5.3, Table 5.6)",
+            "thesis": "strength 0.7-1.7 MPa (its own stress scale) falling with density, "
+                      "pre-peak non-linearity falling, bond fracture dominant, peak "
+                      "strain 0.0002-0.0006 (200 x 200 mm, g = 1 mm, 25 % and 50 %, "
+                      "five runs each). mesolab's stress has the specimen's elastic "
+                      "slope; Eq. 4.24 taken literally is shown beside it (its sum grows "
+                      "with the number of beams in the section, Fig. 4.34)",
+            "rows": rows, "checks": checks,
+            "plot": [(f"fraction {f}, seed {seeds[0]}", runs[f]) for f in fractions]}
+
+
+def case_tension_grading(out: Path, quick: bool) -> dict:
+    """Sect. 5.3's second trend: strength and pre-peak non-linearity against d50.
+
+    Figs. 5.17 and 5.18 (50 %, d50 = 3.5 mm on 2-8 mm and d50 = 12 mm on 2-16 mm): "The
+    strength and pre-peak non-linearity decrease with increasing aggregate density and
+    decreasing mean aggregate diameter." Same specimens as the density case, 50 %.
+    """
+    size, cell, seeds = ((0.05, 0.05), 0.002, (1, 2, 3)) if quick else ((0.1, 0.1), 0.001, (1, 2))
+    seeds = seeds_for(seeds)
+    gradings = (("fig5.17", (0.002, 0.008), 3.5), ("fig5.18", (0.002, 0.016), 12.0))
+    table, runs = [], {}
+    for grading, d_range, d50 in gradings:
+        for seed in seeds:
+            r = run_scenario(concrete(size, cell, 0.5, seed, d_range=d_range, grading=grading),
+                             out / f"{grading}" / f"seed_{seed}")
+            table.append((d50, seed, r["peak_stress"], r["strain_at_peak"],
+                          nonlinearity(r), bond_share(r)))
+            runs.setdefault(d50, r)
+    rows = [f"d50 = {d:.1f} mm, seed {seed}: peak stress {s / 1e6:.2f} MPa, strain at peak "
+            f"{e:.2e}, pre-peak non-linearity {n:.2f}, bond share of broken {b:.2f}"
+            for d, seed, s, e, n, b in table]
+
+    def values(d50: float, column: int) -> list[float]:
+        # one measure over the seeds of one grading
+        return [row[column] for row in table if row[0] == d50]
+
+    def mean(d50: float, column: int) -> float:
+        return mean_error(values(d50, column))[0]
+
+    def error(d50: float, column: int) -> float:
+        return mean_error(values(d50, column))[1]
+
+    small, large = gradings[0][2], gradings[1][2]
+    rows += [f"mean of {len(seeds)} at d50 = {d:.1f} mm: peak stress "
+             f"{mean(d, 2) / 1e6:.2f} +- {error(d, 2) / 1e6:.2f} MPa, strain at peak "
+             f"{mean(d, 3):.2e} +- {error(d, 3):.1e}, non-linearity {mean(d, 4):.2f} +- "
+             f"{error(d, 4):.2f} (+- one standard error of the mean)"
+             for d in (small, large)]
+    checks = [(f"strength falls with decreasing d50 (Sect. 5.3, seed means; d50 3.5 minus "
+               f"12 mm: {difference(values(small, 2), values(large, 2), 1e6, 'MPa')})",
+               mean(small, 2) < mean(large, 2)),
+              (f"pre-peak non-linearity falls with decreasing d50 (Sect. 5.3, seed "
+               f"means; {difference(values(small, 4), values(large, 4))})",
+               mean(small, 4) < mean(large, 4))]
+    return {"title": "Three-phase tension vs mean aggregate size (Sect. 5.3, Figs. 5.17-5.18)",
+            "thesis": "strength and pre-peak non-linearity decrease with decreasing mean "
+                      "aggregate diameter (50 %, d50 = 3.5 mm on 2-8 mm against d50 = 12 mm "
+                      "on 2-16 mm, 200 x 200 mm, g = 1 mm)",
+            "rows": rows, "checks": checks,
+            "plot": [(f"d50 {d:.1f} mm, seed {seeds[0]}", runs[d]) for d in (small, large)]}
+
+
+def case_size_effect(out: Path, quick: bool) -> dict:
+    from mesolab.analysis.size_effect import fit_size_effect, plot_size_effect
+
+    sizes = (0.03, 0.05, 0.08) if quick else (0.05, 0.1, 0.2)
+    seeds = seeds_for((1, 2, 3))
+    cell = 0.002 if quick else 0.001
+    results = []
+    for d in sizes:
+        for seed in seeds:
+            # max_strain 0.004: a run must reach the softening branch for its ductility
+            # (at 0.002 one 50 mm run of the 2026-12 report ended at 0.52 of its peak)
+            r = run_scenario(concrete((d, d), cell, 0.4, seed, max_strain=0.004),
+                             out / f"D{d}_seed{seed}")
+            results.append((d, seed, r["peak_stress"], energy_ductility(r),
+                            r["strain_at_peak"], work_of_fracture(r, d), ductility(r)))
+    size = [r[0] for r in results]
+    strength = [r[2] for r in results]
+    mean = {d: np.mean([r[2] for r in results if r[0] == d]) for d in sizes}
+    # the median: one seed whose stress climbs past a first macro-crack to a late second
+    # peak (30 mm, 8 mm aggregates) has almost no post-peak branch and would swing a mean
+    # of three
+    duct = {d: float(np.nanmedian([r[3] for r in results if r[0] == d])) for d in sizes}
+    energy = {d: float(np.median([r[5] for r in results if r[0] == d])) for d in sizes}
+    rows = [f"D = {d * 1e3:.0f} mm, seed {seed}: peak {s / 1e6:.2f} MPa at strain {e:.2e}, "
+            f"ductility {u:.2f} (post/pre-peak energy; strain ratio {v:.2f}), work of "
+            f"fracture {w:.0f} N/m" for d, seed, s, u, e, w, v in results]
+    error = {d: mean_error([r[2] for r in results if r[0] == d])[1] for d in sizes}
+    rows += [f"D = {d * 1e3:.0f} mm: mean peak {mean[d] / 1e6:.2f} +- {error[d] / 1e6:.2f} "
+             f"MPa (one standard error), median ductility {duct[d]:.2f} "
+             f"({quartiles([r[3] for r in results if r[0] == d])}), median work of "
+             f"fracture {energy[d]:.0f} N/m ({len(seeds)} seeds)" for d in sizes]
+    if quick and len(seeds) < 30:
+        # measured with --seeds 30 (docs/verification.md): the three seeds' PASS was luck
+        rows.append(f"{len(seeds)} seeds do not decide the ductility trend: over seeds 1-30 "
+                    "(--seeds 30) the median ductility of these quick sizes rises with size, "
+                    "against Sect. 5.4, while the strength's size effect holds and D0 is "
+                    "resolved (docs/verification.md, 2026-12-14)")
+    fit_ok = False
+    try:
+        fit = fit_size_effect(size, strength)
+        plot_size_effect(size, strength, fit, out / "size_effect.png")
+        rows.append(f"Eq. 3.6 fit: B f_t = {fit.b_ft / 1e6:.3g} MPa, D0 = "
+                    f"{fit.d0 * 1e3:.3g} mm (+- {fit.d0_error * 1e3:.2g} mm)")
+        if not fit.d0_error < fit.d0:
+            rows.append("D0 is not resolved by these strengths: its standard error is "
+                        "larger than D0 itself (more seeds: --seeds N)")
+        fit_ok = True
+    except Exception as error:  # e.g. strengths that do not fall with size
+        rows.append(f"Eq. 3.6 fit not possible: {error}")
+    smallest, largest = ([r[2] for r in results if r[0] == d] for d in (sizes[0], sizes[-1]))
+    checks = [(f"smaller specimens stronger (Sect. 5.4; smallest minus largest: "
+               f"{difference(smallest, largest, 1e6, 'MPa')})",
+               mean[sizes[0]] > mean[sizes[-1]]),
+              ("smaller specimens more ductile (Sect. 5.4)", duct[sizes[0]] > duct[sizes[-1]]),
+              # Sect. 5.4 "In turn, the fracture energy decreases" (with decreasing size);
+              # Ch. 6: "an increase of fracture energy with size"
+              ("work of fracture grows with size (Sect. 5.4, Ch. 6; seed medians)",
+               energy[sizes[-1]] > energy[sizes[0]]),
+              ("size-effect law fitted", fit_ok)]
+    return {"title": "Size effect in tension (Sect. 5.4, Eq. 3.6)",
+            "thesis": "smaller specimens stronger and more ductile; experiments: D0 = "
+                      "6.3 mm, B = 81.89 (sand concrete, Fig. 3.19a)",
+            "rows": rows, "checks": checks, "image": "size_effect.png"}
+
+
+def case_nonlocal(out: Path, quick: bool) -> dict:
+    # Sect. 5.5 (Figs. 5.24-5.25) is one-phase material: p = 0.6, local eps_min = 0.0002
+    # (Table 5.2 row 1), l_c = 0, g, 2g, 3g. In three-phase concrete the average mixes
+    # bond beams (eps_min 0.0005) with stiff aggregate and matrix beams, which lifts the
+    # bond's threshold, spreads the damage and turns the curve into a rising plateau cut
+    # off by max_strain, with no softening branch to measure.
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.002)
+    factors = (0, 1, 2) if quick else (0, 1, 2, 3)
+    lengths = tuple(f * cell for f in factors)
+    runs = []
+    for lc in lengths:
+        data = {"specimen": {"dimension": 2, "size": list(size), "cell": cell, "seed": 1},
+                "material": {"k_l": 1.0, "p": 0.6, "eps_min": 0.0002, "young": 20e9},
+                # every 10 steps: the local specimen's drop takes ~200 steps
+                "loading": {"test": "tension", "max_strain": 0.003,
+                            "stop_at_fraction_of_peak": 0.2},
+                "output": {"every": 10, "vtk_every": 0}}
+        if lc > 0:
+            data["nonlocal"] = {"length": lc}
+        runs.append(run_scenario(data, out / f"lc_{lc * 1e3:.1f}mm"))
+    strength = [r["peak_stress"] for r in runs]
+    strain = [r["strain_at_peak"] for r in runs]
+    duct = [energy_ductility(r) for r in runs]
+    rows = [f"l_c = {f} g = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak "
+            f"{e:.2e}, ductility (Sect. 5.1: post/pre-peak energy) {d:.3f} (strain at half "
+            f"the peak after it / strain at peak {ductility(r):.3f}), stop: "
+            f"{r['stop_reason']}"
+            for f, lc, s, e, d, r in zip(factors, lengths, strength, strain, duct, runs,
+                                         strict=True)]
+    checks = [("strength grows with l_c (Sect. 5.5)", strength[-1] > strength[0]),
+              ("peak strain grows with l_c (Sect. 5.5)", strain[-1] > strain[0]),
+              ("ductility grows with l_c (Sect. 5.5)", duct[-1] > duct[0])]
+    return {"title": "Non-local strain, one-phase material (Sect. 4.6, 5.5)",
+            "thesis": "strength, peak strain and ductility grow with l_c (10 x 10 cm, "
+                      "p = 0.6, local eps_min = 0.0002, l_c = 0, g, 2g, 3g)",
+            "rows": rows, "checks": checks,
+            "plot": [(f"l_c {lc * 1e3:.1f} mm", r) for lc, r in zip(lengths, runs,
+                                                                    strict=True)]}
+
+
+def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
+    return {
+        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
+        "phases": {"preset": "three-phase"},
+        "aggregates": {"grading": "fig5.17", "fraction": 0.4, "d_min": d_range[0],
+                       "d_max": d_range[1], "seed": seed},
+        # load-point (deflection) control, as the thesis's load-deflection curves. CMOD
+        # control (loading.control = "cmod") was tried for the brittleness: both quick
+        # beams snap back under it too (the crack runs at the peak, load point back by
+        # 30 % / 18 % of the deflection at peak at D = 80 / 160 mm) and the D = 80 mm
+        # run took 8x the steps; docs/verification.md
+        "loading": {"test": "three_point_bending", "depth": depth, "thickness": 0.04,
+                    "max_deflection": depth / 250, "stop_at_fraction_of_peak": 0.4},
+        "output": {"every": 200, "vtk_every": 0},
+    }
+
+
+def case_bending(out: Path, quick: bool) -> dict:
+    cell = 0.004 if quick else 0.002
+    # D = 40 mm at g = 4 mm is 10 cells deep with a one-cell notch: no peak by D/250,
+    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (2-3 min)
+    depths = (0.08, 0.16)
+    d_range = (0.004, 0.008) if quick else (0.002, 0.008)
+    runs = [run_scenario(bending(d, cell, d_range=d_range), out / f"D{d * 1e3:.0f}mm")
+            for d in depths]
+    rows, brittleness, work_ratio = [], [], []
+    for d, r in zip(depths, runs, strict=True):
+        curve = r["_curve"]
+        # the thesis's ductility (Sect. 5.1), on the force-deflection curve: the work of
+        # the load after the peak (to the run's stop) over the work before it
+        work_ratio.append(energy_ductility(r))
+        peak = int(np.argmax(curve[:, 2]))
+        after = np.flatnonzero(curve[peak:, 2] < 0.7 * curve[peak, 2])
+        drop = (curve[peak + after[0], 1] - curve[peak, 1]) / curve[peak, 1] if len(
+            after) else float("inf")
+        brittleness.append(drop)
+        broken = np.loadtxt(Path(r["_out"]) / "broken.csv", delimiter=",", skiprows=1,
+                            ndmin=2)
+        first = broken[: max(3, len(broken) // 10)]
+        from_notch = bool(np.all(np.abs(first[:, 2] - r["scenario"]["specimen"]["size"][0]
+                                        / 2) < 0.25 * d))
+        span = 3 * d  # bending(): the default span
+        nominal = 1.5 * r["peak_force"] * span / (0.04 * d**2)
+        rows.append(f"D = {d * 1e3:.0f} mm ({r['control']} control): peak force "
+                    f"{r['peak_force'] / 1e3:.2f} kN "
+                    f"(sigma_N = 1.5 F S / (b D^2) = {nominal / 1e6:.1f} MPa) at "
+                    f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm, CMOD "
+                    f"{r['cmod_at_peak'] * 1e3:.3f} mm; post/pre-peak work "
+                    f"{work_ratio[-1]:.3f}; post-peak deflection to 70 % of peak / "
+                    f"deflection at peak {drop:.3f}; "
+                    + (f"snap-back: {r['snap_back']} (lowest post-peak deflection "
+                       f"{r['min_post_peak_deflection'] * 1e3:.3f} mm); "
+                       if r["control"] == "cmod" else "")
+                    + f"stop: {r['stop_reason']} at deflection {curve[-1, 1] * 1e3:.3f} "
+                    f"mm, {curve[-1, 2] / 1e3:.2f} kN; first broken beams at the notch: "
+                    f"{from_notch}")
+        r["_from_notch"] = from_notch
+    ratio = runs[1]["peak_force"] / runs[0]["peak_force"]
+    thesis_ratio = THESIS_BENDING_FORCE[1] / THESIS_BENDING_FORCE[0]
+    checks = [("larger beam carries more force (Sect. 5.7)",
+               runs[1]["peak_force"] > runs[0]["peak_force"]),
+              ("nominal strength falls with size (Sect. 5.7)",
+               runs[1]["peak_force"] / depths[1] < runs[0]["peak_force"] / depths[0]),
+              ("crack starts at the notch (Figs. 5.30, 5.32)",
+               all(r["_from_notch"] for r in runs)),
+              # the thesis's 4 / 2.5 kN: a ratio, free of the stress scale
+              (f"peak force ratio D = 160 / 80 mm within 20 % of the thesis's "
+               f"{thesis_ratio:.1f} (Sect. 5.7; {ratio:.2f})",
+               abs(ratio / thesis_ratio - 1.0) < 0.2),
+              # brittle = the inverse of the thesis's ductility (Sect. 5.1); the former
+              # measure here (post-peak deflection to 70 % of the peak over the
+              # deflection at peak) is 0.02-0.03 for both snapping beams, below what
+              # the record resolves, so it is shown but not judged
+              ("the larger beam more brittle: a smaller post- over pre-peak work of the "
+               "load (the thesis's ductility, Sect. 5.1, 5.7)",
+               work_ratio[1] < work_ratio[0])]
+    if not quick:
+        checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7)",
+                       all(abs(r["peak_force"] - f) < 0.3 * f
+                           for r, f in zip(runs, THESIS_BENDING_FORCE, strict=True))))
+    return {"title": "Three-point bending (Sect. 5.7, Fig. 3.13)",
+            "thesis": "peak force about 2.5 kN (D = 80 mm) and 4 kN (D = 160 mm), 40 mm "
+                      "thick, the larger beam more brittle, crack from the notch",
+            "rows": rows, "checks": checks,
+            "plot_force": [(f"D = {d * 1e3:.0f} mm", r) for d, r in zip(depths, runs,
+                                                                       strict=True)]}
+
+
+#: Path 4c holds the shear at F_s,max, the largest shear force the specimen sustains
+#: without tension (Sect. 5.1: 27.38 kN = F_s,max for the 200 x 50 mm concrete prism).
+#: The model's own capacity is measured first: mesolab's strengths are 4-5x the
+#: thesis's (docs/lattice.md), so 27.38 kN x side / 0.2 m held only 0.11-0.21 of the
+#: model's first-failure shear (100 and 50 mm sides) and the cracks came out along the
+#: notch line for both p. 0.6 (chosen when the capacity run still stopped at its first
+#: broken beam and the top was held, not at F_T = 0; at 0.9 the then glued-bottom p =
+#: 0.001 prism failed at its bottom-left corner under the held shear). Since F_T = 0 and
+#: the capacity run goes to the shear peak, F_s,max is 0.97-1.18 (p = 0.6) and 0.87-0.89
+#: (p = 0.001) of the former first-failure value (100 mm, seeds 1-2); 0.6 is kept. At 0.9
+#: (100 mm, seeds 1-2) the p = 0.6 cracks incline by 40-56 deg, and the p = 0.001
+#: prism also cracks inclined, partly away from the tips: Fig. 5.11 a's horizontal
+#: crack needs the lower fraction.
+NM_4C_FRACTION = 0.6
+#: shear target of the capacity run: far above any capacity (the ramp never ends)
+NM_NO_TARGET = 1e12
+
+
+def nooru_mohamed(side, cell, p, eps_min, seed=1, shear_force=None):
+    """Scenario of the Nooru-Mohamed prism (one-phase material, Sect. 5.1).
+
+    ``shear_force`` (N) is the held shear of path 4c; ``None`` gives the capacity run:
+    the shear ramp (one increment per step, F_T = 0) goes on until the shear force has
+    stayed below 0.8 of its maximum over the runner's stop window (its
+    ``shear_failure_before_target``), and that maximum (``shear_force_max``) is F_s,max.
+    """
+    target = NM_NO_TARGET if shear_force is None else float(shear_force)
+    return {
+        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
+        "material": {"p": p, "eps_min": eps_min},
+        "loading": {"test": "nooru_mohamed", "path": "4c", "depth": side,
+                    "notch_depth": 0.125 * side, "thickness": 0.05,
+                    "shear_force": target, "max_strain": 0.004,
+                    "stop_at_fraction_of_peak": 0.1},
+        "output": {"every": 20, "vtk_every": 0},
+    }
+
+
+def case_nooru_mohamed(out: Path, quick: bool) -> dict:
+    """Path 4c for p = 0.6 and 0.001 (eps_min = 0.002 for both, so that only p changes).
+
+    Each p first runs shear alone at F_T = 0 (``nooru_mohamed(..., shear_force=None)``)
+    to its peak, F_s,max; the 4c run then raises the shear to NM_4C_FRACTION of it at
+    F_T = 0, holds it and pulls under displacement control through the softening, to
+    0.1 of the tension peak. The crack shape is measured by :func:`crack_spread`:
+    inclination from the tips (checked: p = 0.6 more inclined than p = 0.001) and
+    curvature (``turn``, ``bend``: reported, not checked, as the thesis gives no number
+    and the measure scatters by +-10 deg between seeds at this size).
+    """
+    side, cell = (0.1, 0.0025) if quick else (0.2, 0.0025)
+    notch = 0.125 * side
+    rows, angles, offsets = [], {}, {}
+    for p in (0.6, 0.001):
+        capacity = run_scenario(nooru_mohamed(side, cell, p, 0.002), out / f"p{p}_shear")
+        f_s = capacity["shear_force_max"]
+        r = run_scenario(nooru_mohamed(side, cell, p, 0.002, shear_force=NM_4C_FRACTION * f_s),
+                         out / f"p{p}")
+        m = crack_spread(Path(r["_out"]), side, notch, cell)
+        angles[p], offsets[p] = m["angle"], m["offset"]
+        rows.append(f"p = {p}: shear alone (F_T = 0) peaks at F_s,max = {f_s / 1e3:.1f} kN "
+                    f"({capacity['stop_reason']}); 4c holds "
+                    f"{r['shear_force_held_mean'] / 1e3:.1f} kN up to the tension peak "
+                    f"(target {r['shear_force_target'] / 1e3:.1f} kN, {r['control_phase']}; "
+                    f"F_T while shearing {r['shear_phase_tension_force_mean'] / 1e3:.2f} kN), "
+                    f"peak tension {r['peak_force'] / 1e3:.1f} kN; macro-cracks "
+                    f"{m['macro']} of {m['broken']} broken beams, inclination from the "
+                    f"tips (shear sense) left {m['angle_left']:.0f} deg, right "
+                    f"{m['angle_right']:.0f} deg, both {m['angle']:.0f} deg, RMS offset "
+                    f"{m['offset']:.3f} side (all broken beams: {m['rms_all']:.3f}); "
+                    f"curvature (far - near half) left {m['turn_left']:.0f} deg, right "
+                    f"{m['turn_right']:.0f} deg (quadratic: {m['bend_left']:.0f}, "
+                    f"{m['bend_right']:.0f}); stop: {r['stop_reason']}")
+    checks = [("p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11)",
+               bool(angles[0.6] > angles[0.001]))]
+    return {"title": "Nooru-Mohamed path 4c (Sect. 5.1, Fig. 5.11)",
+            "thesis": "curved cracks with p = 0.6 and eps_min = 0.002, horizontal cracks "
+                      "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both); "
+                      "4c: shear raised at F_T = 0 to F_s,max (27.38 kN for the 200 x 50 "
+                      "mm prism), held while tension is applied under displacement "
+                      "control; curvature reported, not checked",
+            "rows": rows, "checks": checks}
+
+
+def case_compression(out: Path, quick: bool) -> dict:
+    """Sect. 5.6: three-phase concrete (Table 5.6, 40 %) in uniaxial compression, smooth
+    edges, to a strain of 0.006.
+
+    What the thesis states (Figs. 5.26-5.27): "The material remains in the elastic
+    regime for about one third of the total strain ('A'), and afterwards the
+    inclination of the stress-strain curve becomes smaller. Corresponding Poisson's
+    ratio prior to the point 'A' remains below 0.4, (starting from 0.2). After the
+    material exceeds the elastic regime the Poisson's ratio dramatically increases, up
+    to value of 1." It names no compressive strength and no peak. Here 'A' is the first
+    removed beam (the beams are elastic up to their removal), Poisson's ratio is
+    -lateral / axial strain of the recorded curve, "dramatically" is read as more than
+    doubling from A to the end of the run, and the inclination as the tangent over the
+    last tenth of the run against the initial one. The third of the total strain is
+    shown, not checked: the run's end, not a failure, sets the total. The tensile
+    strength of the same specimen is shown beside the stress carried.
+    """
+    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.001)
+    data = concrete(size, cell, 0.4, 1, test="compression", max_strain=0.006)
+    # the full mode's 10 cm at g = 1 mm needs 600 000 steps to 0.006 (Eq. 4.26 steps);
+    # the default max_steps (200 000) stopped it at 0.002
+    data["loading"]["max_steps"] = 2_000_000
+    r = run_scenario(data, out / "compression")
+    t = run_scenario(concrete(size, cell, 0.4, 1), out / "tension")
+    curve = r["_curve"]
+    strain, stress = np.abs(curve[:, 1]), np.abs(curve[:, 2])
+    loaded = strain > 0
+    poisson = np.full(len(curve), np.nan)
+    poisson[loaded] = -curve[loaded, 3] / curve[loaded, 1]
+    broken = np.flatnonzero(curve[:, 4] > 0)
+    first = int(broken[0]) if len(broken) else len(curve) - 1
+    start = loaded & (strain <= 0.5 * strain[first])  # well inside the elastic regime
+    nu_start = float(np.median(poisson[start])) if start.any() else float("nan")
+    nu_a = float(np.nanmax(poisson[:first + 1])) if first > 0 else float("nan")
+    nu_end = float(poisson[-1])
+    tail = strain >= strain[-1] - 0.1 * strain[-1]
+    initial = float(np.polyfit(strain[start], stress[start], 1)[0]) if start.sum() > 1 \
+        else float("nan")
+    final = float(np.polyfit(strain[tail], stress[tail], 1)[0]) if tail.sum() > 1 \
+        else float("nan")
+    peak = int(np.argmax(stress))
+    peaked = peak < len(stress) - 1 and stress[-1] < 0.9 * stress[peak]
+    rows = [f"elastic up to the first removed beam ('A') at strain {strain[first]:.2e}, "
+            f"{strain[first] / strain[-1]:.2f} of the run's {strain[-1]:.2e} (thesis: about a "
+            f"third of the total strain; here the run's end sets the total)",
+            f"Poisson's ratio {nu_start:.2f} at the start, at most {nu_a:.2f} up to A, "
+            f"{nu_end:.2f} at the end of the run",
+            f"tangent over the last tenth of the run {final / 1e9:.1f} GPa against "
+            f"{initial / 1e9:.1f} GPa at the start ({final / initial:.2f})",
+            (f"compressive peak {stress[peak] / 1e6:.1f} MPa at strain {strain[peak]:.2e}"
+             if peaked else
+             f"no compressive peak by strain {strain[-1]:.2e} (stop: {r['stop_reason']}): "
+             f"{stress[-1] / 1e6:.1f} MPa carried, still rising; the columns between the "
+             f"splitting cracks carry on, as no beam breaks in compression (eps_max is "
+             f"abandoned in Sect. 5.1)")
+            + f"; tensile strength of the same specimen {t['peak_stress'] / 1e6:.2f} MPa"]
+    checks = [("Poisson's ratio starts near 0.2 (0.1-0.3; Sect. 5.6, Fig. 5.27)",
+               0.1 <= nu_start <= 0.3),
+              ("Poisson's ratio below 0.4 up to the end of the elastic regime A (Fig. 5.27)",
+               nu_a < 0.4),
+              ("Poisson's ratio rises dramatically after A: more than doubles by the end "
+               "(Fig. 5.27: up to 1)", nu_end > 2.0 * nu_a),
+              ("the inclination of the stress-strain curve becomes smaller after A "
+               "(Fig. 5.26; last tangent below 0.9 of the first)", final < 0.9 * initial)]
+    return {"title": "Uniaxial compression, three-phase (Sect. 5.6)",
+            "thesis": "elastic for about a third of the total strain (A), then a smaller "
+                      "slope; Poisson's ratio from 0.2, below 0.4 up to A, then rising "
+                      "dramatically, up to 1 (Figs. 5.26-5.27); no compressive strength "
+                      "is given",
+            "rows": rows, "checks": checks,
+            "plot": [("compression", r)]}
+
+
+def case_tension_3d(out: Path, quick: bool) -> dict:
+    """Sect. 5.8: three-phase cubes (Table 5.6, 45 % on Fig. 5.18) in extension.
+
+    The thesis states two things (Fig. 5.35): the smaller cube is stronger and more
+    ductile after the peak, and 3D is more ductile than 2D. It gives no 3D peak strain.
+    Quick: a 5 cm cube at g = 5 mm beside a 5 cm square section of the same concrete at
+    the same g; full: 5 and 10 cm cubes at the thesis's g = 3.3 mm and the square.
+    """
+    cell = 0.005 if quick else 0.0033
+    d_range = (0.006, 0.016) if quick else (0.004, 0.016)
+    sides = (0.05,) if quick else (0.05, 0.1)
+    cubes = {}
+    for side in sides:
+        # max_strain 0.004: in 3D the matrix skeleton carries on after the bond breaks
+        # (g = 3.3 mm: a knee at 9 MPa, 3.8e-4, then a peak of 16 MPa at 1.4e-3)
+        data = concrete((side,) * 3, cell, 0.45, 1, dimension=3, d_range=d_range,
+                        grading="fig5.18", max_strain=0.004)
+        # 45 % of 4-16 mm spheres does not fit a 5 cm cube if every sphere must keep
+        # 1.1 D/2 from the faces (0.36 reached); as in a specimen sawn from a larger
+        # block, centres may lie anywhere inside and spheres are cut by the faces
+        data["aggregates"]["margin"] = 0.0
+        cubes[side] = run_scenario(data, out / f"cube_{side * 100:.0f}cm")
+    square = concrete((0.05, 0.05), cell, 0.45, 1, d_range=d_range, grading="fig5.18",
+                      max_strain=0.004)
+    square["aggregates"]["margin"] = 0.0
+    flat = run_scenario(square, out / "square_5cm_2d")
+    pairs = (*cubes.items(), ("square", flat))
+    duct = {name: energy_ductility(r) for name, r in pairs}  # Sect. 5.1's definition
+    ratio = {name: ductility(r) for name, r in pairs}
+
+    def first_break(r: dict) -> str:
+        # the curve's first row with a broken beam: in concrete, the bond's first
+        curve = r["_curve"]
+        hit = np.flatnonzero(curve[:, 4] > 0)
+        if not len(hit):
+            return "no beam broken"
+        return (f"first beam broken at strain {curve[hit[0], 1]:.2e}, "
+                f"{curve[hit[0], 2] / 1e6:.2f} MPa")
+
+    rows = [f"{side * 100:.0f} cm cube, g = {cell * 1e3:.1f} mm: peak "
+            f"{r['peak_stress'] / 1e6:.2f} MPa at strain {r['strain_at_peak']:.2e}, "
+            f"ductility {duct[side]:.2f} (post/pre-peak energy; strain ratio "
+            f"{ratio[side]:.2f}), {first_break(r)}, {r['beams']} beams, "
+            f"{r['wall_time_s']:.0f} s, stop: {r['stop_reason']}" for side, r in cubes.items()]
+    rows.append(f"5 cm square (2D), same concrete and g: peak {flat['peak_stress'] / 1e6:.2f} "
+                f"MPa at strain {flat['strain_at_peak']:.2e}, ductility {duct['square']:.2f} "
+                f"(strain ratio {ratio['square']:.2f}), {first_break(flat)}")
+    small = cubes[0.05]
+    spans = [(ratio[key] - 1.0) * r["strain_at_peak"]
+             for key, r in ((0.05, small), ("square", flat))]
+    rows.append(f"post-peak strain span from the peak to half of it: 5 cm cube {spans[0]:.2e}, "
+                f"5 cm square {spans[1]:.2e} (the strain ratio above is that span over the "
+                f"strain at peak, so a late, matrix-carried 3D peak lowers it; the energy "
+                f"ratio too, by the large pre-peak work of that hardening)")
+    rows.append("the 3D peak strain is not the 2D one's: after the bond beams break the "
+                "matrix skeleton, which percolates in 3D, carries on towards its own "
+                "eps_min (docs/verification.md)")
+    checks = [("3D more ductile than 2D (Sect. 5.8)", duct[0.05] > duct["square"])]
+    if not quick:
+        large = cubes[0.1]
+        checks += [("the smaller cube stronger (Sect. 5.8, Fig. 5.35)",
+                    small["peak_stress"] > large["peak_stress"]),
+                   ("the smaller cube more ductile (Sect. 5.8, Fig. 5.35)",
+                    duct[0.05] > duct[0.1])]
+    return {"title": "3D uniaxial extension of three-phase cubes (Sect. 5.8)",
+            "thesis": "the smaller cube stronger and more ductile than the 10 cm one; 3D "
+                      "more ductile than 2D (no 3D peak strain is given)",
+            "rows": rows, "checks": checks,
+            "plot": [(f"{side * 100:.0f} cm cube", r) for side, r in cubes.items()]
+            + [("5 cm square, 2D", flat)]}
+
+
+CASES = {"tension_density": case_tension_density,
+         "tension_grading": case_tension_grading, "size_effect": case_size_effect,
+         "nonlocal": case_nonlocal, "bending": case_bending,
+         "nooru_mohamed": case_nooru_mohamed, "compression": case_compression,
+         "tension_3d": case_tension_3d}

@@ -1,0 +1,142 @@
+"""The runs behind ``mesolab verify``: each case's scenarios, run or read back.
+
+:func:`run_scenario` writes a scenario into its run folder and runs it there, exactly as
+``mesolab run`` would; under ``--resume`` a finished run is read back and an interrupted
+one continues from its checkpoint. The module also holds what the suite's invocation
+sets for every case (resume, the seed count of ``--seeds``, the suite's folder) and the
+per-case tally of runs and compute time that the report prints.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(value)
+
+
+def dump_toml(data: dict) -> str:
+    """TOML text of a scenario (tables of scalars and lists, as the cases use)."""
+    lines = []
+    for table, values in data.items():
+        lines.append(f"[{table}]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in values.items()]
+        lines.append("")
+    return "\n".join(lines)
+
+
+#: set by :func:`run` for ``--resume``: reuse finished runs, continue checkpointed ones
+_RESUME = {"active": False, "reused": 0}
+#: per case: how many runs it used and the sum of their own compute times
+#: (``wall_time_s`` of each summary.json, read-back runs included), s. A suite assembled
+#: over several ``--resume`` invocations is timed by this sum, not by one clock.
+_TALLY = {"runs": 0, "compute": 0.0}
+#: the suite's output folder, set by :func:`run_case`: runs are named relative to it
+_SUITE = {"root": None}
+#: wall time between the progress lines of a running case, s (its runs are quiet)
+PROGRESS_SECONDS = 60.0
+#: set by :func:`run` for ``--seeds N``: the statistical cases' seed count (None: each
+#: case's default for the mode)
+_SEEDS = {"count": None}
+
+
+def seeds_for(default: tuple[int, ...]) -> tuple[int, ...]:
+    """The seeds of a statistical case: 1..N under ``--seeds N``, else ``default``."""
+    count = _SEEDS["count"]
+    return tuple(range(1, count + 1)) if count else default
+
+
+def _run_label(out: Path) -> str:
+    """A run's folder relative to the suite's (``tension_3d/cube_10cm``)."""
+    root = _SUITE["root"]
+    try:
+        return str(Path(out).resolve().relative_to(Path(root).resolve()))
+    except (TypeError, ValueError):
+        return str(out)
+
+
+def run_scenario(data: dict, out: Path) -> dict:
+    """Write ``out/scenario.toml`` and run it there (the same as ``mesolab run``).
+
+    Under ``mesolab verify --resume`` a run whose folder holds the same scenario is not
+    repeated: a finished one (``summary.json``) is read back, an interrupted one
+    continues from its checkpoint (bit-identical to an uninterrupted run). A folder
+    holding another scenario (the case changed) is run afresh.
+    """
+    from mesolab.lattice.progress import ProgressLines
+    from mesolab.lattice.runner import LatticeRun, prepare_output
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    text = dump_toml(data)
+    scenario = parse_scenario(data)
+    same = ((out / "scenario.toml").exists()
+            and (out / "scenario.toml").read_text() == text)
+    if _RESUME["active"] and same and (out / "summary.json").exists():
+        summary = json.loads((out / "summary.json").read_text())
+        _RESUME["reused"] += 1
+    else:
+        resume = _RESUME["active"] and same and (out / "checkpoint.npz").exists()
+        out.mkdir(parents=True, exist_ok=True)
+        if not resume:
+            (out / "scenario.toml").write_text(text)
+        prepare_output(out, resume=resume, overwrite=True)
+        specimen, materials, phase = materials_and_phases(scenario)
+        label = _run_label(out)
+        lines = ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
+                              prefix="mesolab verify")
+        run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                         specimen=specimen, progress=lines)
+        if resume and not run.checkpoint_matches():
+            # written by another mesolab version (its scenario echo or its record layout
+            # differs): it cannot be continued exactly, so the scenario runs afresh
+            print(f"mesolab verify: {out / 'checkpoint.npz'} is another version's; running "
+                  "it afresh", flush=True)
+            resume = False
+        summary = run.run(resume=resume)
+        if summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
+            steps = f"{summary.get('steps', 0):,}".replace(",", " ")
+            print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
+                  f"{steps} steps, {summary['wall_time_s']:.0f} s", flush=True)
+    _TALLY["runs"] += 1
+    _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
+    summary["_curve"] = curve
+    summary["_out"] = str(out)
+    return summary
+
+
+def runs_state(case_dir: Path) -> str:
+    """Where the runs of an unfinished case stand, from their folders (cheap: the last
+    row of each ``curve.csv``): finished, or at which step and strain a checkpoint holds
+    it, for the report of a suite that is run in pieces. Empty when nothing ran yet."""
+    states = []
+    for scenario in sorted(Path(case_dir).rglob("scenario.toml")):
+        folder = scenario.parent
+        name = str(folder.relative_to(case_dir))
+        if (folder / "summary.json").exists():
+            states.append(f"{name} finished")
+            continue
+        curve = folder / "curve.csv"
+        rows = curve.read_text().strip().splitlines() if curve.exists() else []
+        header, last = (rows[0].split(","), rows[-1].split(",")) if rows else ([], [])
+        if ((folder / "checkpoint.npz").exists() and len(rows) > 1 and len(last) > 1
+                and last[0].isdigit()):
+            # the second column is the loading's measure: strain, deflection, ...
+            states.append(f"{name} at step {int(last[0]):,}".replace(",", " ")
+                          + f", {header[1]} {abs(float(last[1])):.3g}"
+                          + ("" if header[1] == "strain" else " m") + ", checkpointed")
+        else:
+            states.append(f"{name} started, nothing saved yet")
+    return "; ".join(states)
