@@ -36,18 +36,20 @@ def dump_toml(data: dict) -> str:
     return "\n".join(lines)
 
 
-#: set by :func:`run` for ``--resume``: reuse finished runs, continue checkpointed ones
+#: set by :func:`mesolab.lattice.verify.run` for ``--resume``: reuse finished runs,
+#: continue checkpointed ones
 _RESUME = {"active": False, "reused": 0}
 #: per case: how many runs it used and the sum of their own compute times
 #: (``wall_time_s`` of each summary.json, read-back runs included), s. A suite assembled
 #: over several ``--resume`` invocations is timed by this sum, not by one clock.
 _TALLY = {"runs": 0, "compute": 0.0}
-#: the suite's output folder, set by :func:`run_case`: runs are named relative to it
+#: the suite's output folder, set by :func:`mesolab.lattice.verify.run_case`: runs are
+#: named relative to it
 _SUITE = {"root": None}
 #: wall time between the progress lines of a running case, s (its runs are quiet)
 PROGRESS_SECONDS = 60.0
-#: set by :func:`run` for ``--seeds N``: the statistical cases' seed count (None: each
-#: case's default for the mode)
+#: set by :func:`mesolab.lattice.verify.run` for ``--seeds N``: the statistical cases'
+#: seed count (None: each case's default for the mode)
 _SEEDS = {"count": None}
 
 
