@@ -131,11 +131,17 @@ def bending_stiffness(table, phase, strain):
     return 0.5 * (tension + compression) + 0.5 * (tension - compression) * strain / limit
 
 
-# rows of the 2D spring pass's per-thread scratch, one slot per beam of the node
+# rows of the 2D spring pass's scratch, one slot per beam of the node
 _DX, _DY, _LIVE, _COUNT, _BEND = range(5)
-#: doubles between two threads' scratch blocks: without them the threads write to the
-#: same cache lines at the blocks' edges (measured: 2 threads 1.6x slower than 1)
+#: doubles of slack after each scratch row: scratch blocks written by two threads at once
+#: must not share cache lines (a layout without it ran 2 threads 1.6x slower than 1)
 _SCRATCH_PAD = 64
+#: nodes per parallel chunk; each chunk allocates its own scratch. Sizing one scratch
+#: block per thread by ``numba.config.NUMBA_NUM_THREADS`` is wrong in a cached kernel:
+#: Numba freezes that value into the machine code, so a kernel cached by a one-thread
+#: process (``NUMBA_NUM_THREADS=1``, ``mesolab run --threads 1``) and loaded by a
+#: two-thread one wrote past its scratch (heap corruption)
+NODES_PER_CHUNK = 64
 
 
 @numba.njit(cache=True, parallel=True)
@@ -144,45 +150,55 @@ def spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, n
     """Sum of bending-angle corrections Delta alpha / b_sum at each beam end (Eq. 4.7).
 
     Each node first copies its beams' direction, liveness and b_sum (the live beams at
-    both ends, minus the beam itself twice) into its thread's scratch, then runs its pairs
+    both ends, minus the beam itself twice) into its chunk's scratch, then runs its pairs
     on those local copies and writes each end's sum once: the pairs used to gather the
     same values again for every pair and add into the scattered ``bend_end``. The
     additions and divisions are the same, in the same order, so the result is
     bit-identical to the pair-by-pair form (``tests/lattice``: against the reference).
     """
+    n_nodes = node_indptr.shape[0] - 1
     degree_max = 1
-    for node in range(node_indptr.shape[0] - 1):
+    for node in range(n_nodes):
         degree_max = max(degree_max, node_indptr[node + 1] - node_indptr[node])
-    scratch = np.empty((numba.config.NUMBA_NUM_THREADS, 5, degree_max + _SCRATCH_PAD))
-    for node in prange(node_indptr.shape[0] - 1):
-        work = scratch[numba.get_thread_id()]
-        start = node_indptr[node]
-        degree = node_indptr[node + 1] - start
-        for k in range(degree):
-            beam = node_beams[start + k]
-            work[_DX, k] = direction[beam, 0]
-            work[_DY, k] = direction[beam, 1]
-            work[_LIVE, k] = 1.0 if alive[beam] else 0.0
-            work[_COUNT, k] = live_degree[node_a[beam]] + live_degree[node_b[beam]] - 2
-            work[_BEND, k] = 0.0
-        spring = spring_indptr[node]
-        for kc in range(degree):
-            cx = work[_DX, kc]
-            cy = work[_DY, kc]
-            live_c = work[_LIVE, kc] > 0.0
-            count_c = work[_COUNT, kc]
-            for kd in range(kc + 1, degree):
-                if live_c and work[_LIVE, kd] > 0.0:
-                    dx = work[_DX, kd]
-                    dy = work[_DY, kd]
-                    delta = angle_from(cx * dy - cy * dx, cx * dx + cy * dy,
-                                       spring_angle0[spring, 0], spring_angle0[spring, 1])
-                    work[_BEND, kc] += delta / count_c
-                    work[_BEND, kd] -= delta / work[_COUNT, kd]
-                spring += 1
-        for k in range(degree):
-            beam = node_beams[start + k]
-            bend_end[beam, 0 if node_a[beam] == node else 1] = work[_BEND, k]
+    for chunk in prange((n_nodes + NODES_PER_CHUNK - 1) // NODES_PER_CHUNK):
+        work = np.empty((5, degree_max + _SCRATCH_PAD))
+        for node in range(chunk * NODES_PER_CHUNK,
+                          min(n_nodes, (chunk + 1) * NODES_PER_CHUNK)):
+            _node_springs(node, work, node_indptr, node_beams, spring_indptr, spring_angle0,
+                          node_a, node_b, direction, alive, live_degree, bend_end)
+
+
+@numba.njit(cache=True, inline="always")
+def _node_springs(node, work, node_indptr, node_beams, spring_indptr, spring_angle0, node_a,
+                  node_b, direction, alive, live_degree, bend_end):
+    """The 2D spring pass of one node, in the chunk's scratch ``work`` (5, >= degree)."""
+    start = node_indptr[node]
+    degree = node_indptr[node + 1] - start
+    for k in range(degree):
+        beam = node_beams[start + k]
+        work[_DX, k] = direction[beam, 0]
+        work[_DY, k] = direction[beam, 1]
+        work[_LIVE, k] = 1.0 if alive[beam] else 0.0
+        work[_COUNT, k] = live_degree[node_a[beam]] + live_degree[node_b[beam]] - 2
+        work[_BEND, k] = 0.0
+    spring = spring_indptr[node]
+    for kc in range(degree):
+        cx = work[_DX, kc]
+        cy = work[_DY, kc]
+        live_c = work[_LIVE, kc] > 0.0
+        count_c = work[_COUNT, kc]
+        for kd in range(kc + 1, degree):
+            if live_c and work[_LIVE, kd] > 0.0:
+                dx = work[_DX, kd]
+                dy = work[_DY, kd]
+                delta = angle_from(cx * dy - cy * dx, cx * dx + cy * dy,
+                                   spring_angle0[spring, 0], spring_angle0[spring, 1])
+                work[_BEND, kc] += delta / count_c
+                work[_BEND, kd] -= delta / work[_COUNT, kd]
+            spring += 1
+    for k in range(degree):
+        beam = node_beams[start + k]
+        bend_end[beam, 0 if node_a[beam] == node else 1] = work[_BEND, k]
 
 
 @numba.njit(cache=True, parallel=True)

@@ -47,7 +47,7 @@ FAST = {"contract", "arcp", "nsz"}
 MAX_DEGREE = 128
 #: Pairs handled per block (whole rows of the pair triangle; a row has < MAX_DEGREE).
 _BLOCK = 128
-# One flat scratch row set per thread, at offsets known when compiling: per beam end
+# One flat scratch row set per chunk of nodes, at offsets known when compiling: per beam end
 # (MAX_DEGREE long) u, t, 1/b_sum, live, end (0: A, 1: B), the composed bending and
 # twist quaternions and omega; then per pair (_BLOCK long) the inputs (beam C's u, t,
 # 1/b_sum; beam D's; the node-order sign; swirl counters), the outputs (quaternions of
@@ -62,6 +62,8 @@ _RC, _RD, _TC, _TD, _OC, _OD = 17, 21, 25, 29, 33, 34
 _PX, _PY, _PZ, _SIN2, _DIFF_C, _DIFF_D, _PATH, _FIRST, _SECOND = range(35, 44)
 _PAIR_ROWS = 44
 _PAIRS_START = _END_ROWS * MAX_DEGREE
+#: nodes per parallel chunk of the pass; each chunk allocates one scratch block
+NODES_PER_CHUNK = 64
 SCRATCH = _PAIRS_START + _PAIR_ROWS * _BLOCK
 _FAST_PATH, _EXACT_PATH, _DEAD = 0.0, 1.0, 2.0
 
@@ -231,20 +233,24 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
     (``last_cross``, ``last_delta``, ``swirl``). Nodes may have at most ``MAX_DEGREE``
     beams.
     """
-    # one scratch block per thread instead of allocations per node
-    scratch = np.empty((numba.config.NUMBA_NUM_THREADS, SCRATCH))
-    for node in prange(node_indptr.shape[0] - 1):
-        _node_springs(node, torsion, node_indptr, node_beams, spring_indptr, angle0,
-                      last_cross, beta0, last_delta, swirl, node_a, node_b, direction, other,
-                      alive, live_degree, bend, twist, omega,
-                      scratch[numba.get_thread_id()])
+    # one scratch block per chunk of nodes instead of allocations per node. Not one per
+    # thread: numba.config.NUMBA_NUM_THREADS is frozen into a cached kernel, so a kernel
+    # cached by a one-thread process and run on two threads wrote past its scratch
+    n_nodes = node_indptr.shape[0] - 1
+    for chunk in prange((n_nodes + NODES_PER_CHUNK - 1) // NODES_PER_CHUNK):
+        work = np.empty(SCRATCH)
+        for node in range(chunk * NODES_PER_CHUNK,
+                          min(n_nodes, (chunk + 1) * NODES_PER_CHUNK)):
+            _node_springs(node, torsion, node_indptr, node_beams, spring_indptr, angle0,
+                          last_cross, beta0, last_delta, swirl, node_a, node_b, direction,
+                          other, alive, live_degree, bend, twist, omega, work)
 
 
 @numba.njit(cache=True, fastmath=FAST, error_model="numpy")
 def _node_springs(node, torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                   beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                   live_degree, bend, twist, omega, work):
-    """The spring pass of one node with the thread's flat scratch ``work`` (see module).
+    """The spring pass of one node with its chunk's flat scratch ``work`` (see module).
 
     ``error_model="numpy"``: a division by zero gives inf instead of raising, so the
     loops have no exception branch (they would not vectorise); the fast path never
