@@ -53,10 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "1: each run then takes the threads when they are faster, "
                              "which on 2 cores was the quicker way)")
     parser.add_argument("--seeds", type=int, default=None, metavar="N",
-                        help="run the statistical cases (tension_density, "
-                             "tension_grading, size_effect) with seeds 1..N instead of "
-                             "the mode's 3 (quick) or 2-3 (full): their trends lie within "
-                             "a few seeds' scatter (N >= 2)")
+                        help="run the seed-sensitive cases (tension_density, "
+                             "tension_grading, size_effect with seeds 1..N instead of the "
+                             "mode's 2-3; nooru_mohamed on lattices 1..N instead of one): "
+                             "their trends lie within a few seeds' scatter (N >= 2)")
 
 
 def _plot(out: Path, name: str, result: dict) -> str | None:

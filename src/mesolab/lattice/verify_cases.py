@@ -5,9 +5,9 @@ A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
-statistical cases (tension_density, tension_grading, size_effect) take their seeds
-from :func:`~mesolab.lattice.verify_runs.seeds_for` (``--seeds N``) and state each
-trend with its standard error.
+statistical cases (tension_density, tension_grading, size_effect, and nooru_mohamed's
+lattices) take their seeds from :func:`~mesolab.lattice.verify_runs.seeds_for`
+(``--seeds N``) and state each trend with its standard error.
 """
 
 from __future__ import annotations
@@ -499,33 +499,35 @@ def case_nooru_mohamed(out: Path, quick: bool) -> dict:
     0.1 of the tension peak. The crack shape is measured by :func:`crack_spread`:
     inclination from the tips (checked: p = 0.6 more inclined than p = 0.001) and
     curvature (``turn``, ``bend``: reported, not checked, as the thesis gives no number
-    and the measure scatters by +-10 deg between seeds at this size).
+    and the measure scatters by +-10 deg between seeds at this size). One lattice (seed
+    1) by default; ``--seeds N`` runs lattices 1..N and compares the mean inclinations.
     """
     side, cell = (0.1, 0.0025) if quick else (0.2, 0.0025)
     notch = 0.125 * side
-    rows, angles, offsets = [], {}, {}
-    for p in (0.6, 0.001):
-        capacity = run_scenario(nooru_mohamed(side, cell, p, 0.002), out / f"p{p}_shear")
-        f_s = capacity["shear_force_max"]
-        r = run_scenario(nooru_mohamed(side, cell, p, 0.002, shear_force=NM_4C_FRACTION * f_s),
-                         out / f"p{p}")
-        m = crack_spread(Path(r["_out"]), side, notch, cell)
-        angles[p], offsets[p] = m["angle"], m["offset"]
-        rows.append(f"p = {p}: shear alone (F_T = 0) peaks at F_s,max = {f_s / 1e3:.1f} kN "
-                    f"({capacity['stop_reason']}); 4c holds "
-                    f"{r['shear_force_held_mean'] / 1e3:.1f} kN up to the tension peak "
-                    f"(target {r['shear_force_target'] / 1e3:.1f} kN, {r['control_phase']}; "
-                    f"F_T while shearing {r['shear_phase_tension_force_mean'] / 1e3:.2f} kN), "
-                    f"peak tension {r['peak_force'] / 1e3:.1f} kN; macro-cracks "
-                    f"{m['macro']} of {m['broken']} broken beams, inclination from the "
-                    f"tips (shear sense) left {m['angle_left']:.0f} deg, right "
-                    f"{m['angle_right']:.0f} deg, both {m['angle']:.0f} deg, RMS offset "
-                    f"{m['offset']:.3f} side (all broken beams: {m['rms_all']:.3f}); "
-                    f"curvature (far - near half) left {m['turn_left']:.0f} deg, right "
-                    f"{m['turn_right']:.0f} deg (quadratic: {m['bend_left']:.0f}, "
-                    f"{m['bend_right']:.0f}); stop: {r['stop_reason']}")
-    checks = [("p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11)",
-               bool(angles[0.6] > angles[0.001]))]
+    seeds = seeds_for((1,))
+    rows, angles = [], {0.6: [], 0.001: []}
+    for seed in seeds:
+        # seed 1 keeps the folder names it had before --seeds (its runs are read back)
+        tag = "" if seed == 1 else f"_seed{seed}"
+        for p in (0.6, 0.001):
+            capacity = run_scenario(nooru_mohamed(side, cell, p, 0.002, seed=seed),
+                                    out / f"p{p}_shear{tag}")
+            f_s = capacity["shear_force_max"]
+            r = run_scenario(nooru_mohamed(side, cell, p, 0.002, seed=seed,
+                                           shear_force=NM_4C_FRACTION * f_s),
+                             out / f"p{p}{tag}")
+            m = crack_spread(Path(r["_out"]), side, notch, cell)
+            angles[p].append(m["angle"])
+            rows.append(_nooru_mohamed_row(p, seed, f_s, capacity, r, m))
+    if len(seeds) > 1:
+        rows += [f"p = {p}: mean inclination over lattices 1-{len(seeds)} "
+                 f"{np.mean(angles[p]):.0f} deg ({', '.join(f'{a:.0f}' for a in angles[p])})"
+                 for p in (0.6, 0.001)]
+    checks = [("p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11"
+               + (f"; means over {len(seeds)} lattices, "
+                  f"{difference(angles[0.6], angles[0.001], 1.0, 'deg', 0)}"
+                  if len(seeds) > 1 else "") + ")",
+               bool(np.mean(angles[0.6]) > np.mean(angles[0.001])))]
     return {"title": "Nooru-Mohamed path 4c (Sect. 5.1, Fig. 5.11)",
             "thesis": "curved cracks with p = 0.6 and eps_min = 0.002, horizontal cracks "
                       "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both); "
@@ -533,6 +535,25 @@ def case_nooru_mohamed(out: Path, quick: bool) -> dict:
                       "mm prism), held while tension is applied under displacement "
                       "control; curvature reported, not checked",
             "rows": rows, "checks": checks}
+
+
+def _nooru_mohamed_row(p: float, seed: int, f_s: float, capacity: dict, r: dict,
+                       m: dict) -> str:
+    """One 4c run's report row: the held shear, the tension peak and its cracks."""
+    return (f"p = {p}{'' if seed == 1 else f', lattice {seed}'}: shear alone (F_T = 0) "
+            f"peaks at F_s,max = {f_s / 1e3:.1f} kN "
+                    f"({capacity['stop_reason']}); 4c holds "
+            f"{r['shear_force_held_mean'] / 1e3:.1f} kN up to the tension peak "
+            f"(target {r['shear_force_target'] / 1e3:.1f} kN, {r['control_phase']}; "
+            f"F_T while shearing {r['shear_phase_tension_force_mean'] / 1e3:.2f} kN), "
+            f"peak tension {r['peak_force'] / 1e3:.1f} kN; macro-cracks "
+            f"{m['macro']} of {m['broken']} broken beams, inclination from the "
+            f"tips (shear sense) left {m['angle_left']:.0f} deg, right "
+            f"{m['angle_right']:.0f} deg, both {m['angle']:.0f} deg, RMS offset "
+            f"{m['offset']:.3f} side (all broken beams: {m['rms_all']:.3f}); "
+            f"curvature (far - near half) left {m['turn_left']:.0f} deg, right "
+            f"{m['turn_right']:.0f} deg (quadratic: {m['bend_left']:.0f}, "
+            f"{m['bend_right']:.0f}); stop: {r['stop_reason']}")
 
 
 def case_compression(out: Path, quick: bool) -> dict:
