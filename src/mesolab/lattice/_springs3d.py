@@ -33,7 +33,7 @@ import numpy as np
 from numba import prange
 
 from mesolab.geometry.quaternion import SMALL_HALF_ANGLE, from_axis_angle, multiply
-from mesolab.lattice._kernels2d import SMALL_TANGENT, angle_from, wrap_angle
+from mesolab.lattice._kernels2d import NODES_PER_CHUNK, SMALL_TANGENT, angle_from, wrap_angle
 
 #: |n_C x n_D|^2 below which the plane normal is kept from the last step (original: 1e-4).
 PARALLEL_THRESHOLD = 1e-4
@@ -62,8 +62,6 @@ _RC, _RD, _TC, _TD, _OC, _OD = 17, 21, 25, 29, 33, 34
 _PX, _PY, _PZ, _SIN2, _DIFF_C, _DIFF_D, _PATH, _FIRST, _SECOND = range(35, 44)
 _PAIR_ROWS = 44
 _PAIRS_START = _END_ROWS * MAX_DEGREE
-#: nodes per parallel chunk of the pass; each chunk allocates one scratch block
-NODES_PER_CHUNK = 64
 SCRATCH = _PAIRS_START + _PAIR_ROWS * _BLOCK
 _FAST_PATH, _EXACT_PATH, _DEAD = 0.0, 1.0, 2.0
 
@@ -233,9 +231,8 @@ def spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cr
     (``last_cross``, ``last_delta``, ``swirl``). Nodes may have at most ``MAX_DEGREE``
     beams.
     """
-    # one scratch block per chunk of nodes instead of allocations per node. Not one per
-    # thread: numba.config.NUMBA_NUM_THREADS is frozen into a cached kernel, so a kernel
-    # cached by a one-thread process and run on two threads wrote past its scratch
+    # one scratch block per chunk of nodes, as in 2D (_kernels2d.NODES_PER_CHUNK says why
+    # not one per thread)
     n_nodes = node_indptr.shape[0] - 1
     for chunk in prange((n_nodes + NODES_PER_CHUNK - 1) // NODES_PER_CHUNK):
         work = np.empty(SCRATCH)

@@ -31,8 +31,9 @@ ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
 #: Sect. 5.3: "The uniaxial tensile strength changes between 0.7 - 1.7 MPa", MPa
 THESIS_TENSILE_STRENGTH = (0.7, 1.7)
 #: Sect. 5.3: "The vertical strain corresponding to the peak varies between
-#: 0.0002-0.0006", read at its one significant figure: the strains it rounds to
-PEAK_STRAIN_ROUNDED = (0.00015, 0.00065)
+#: 0.0002-0.0006", and the strains that round to it at that one significant figure
+THESIS_PEAK_STRAIN = (0.0002, 0.0006)
+PEAK_STRAIN_ROUNDED = (THESIS_PEAK_STRAIN[0] - 0.00005, THESIS_PEAK_STRAIN[1] + 0.00005)
 #: Sect. 5.7: peak forces of the D = 80 and 160 mm notched beams, 40 mm thick, N
 THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
