@@ -62,8 +62,8 @@ def _kernel_code_lines():
 def test_no_kernel_sizes_anything_by_the_thread_count_it_was_compiled_with():
     """Numba freezes ``numba.config`` values into compiled code, and the cache does not
     tell thread counts apart: a spring pass that sized per-thread scratch by
-    ``numba.config.NUMBA_NUM_THREADS``, cached by a one-thread process (``mesolab run
-    --threads 1``), wrote past it when a two-thread process loaded it (heap corruption,
+    ``numba.config.NUMBA_NUM_THREADS``, cached by a one-thread process (``NUMBA_NUM_THREADS=1``
+    in its environment), wrote past it when a two-thread process loaded it (heap corruption,
     2026-12-14). Kernels must not read the thread count at all."""
     offending = [f"{name}:{number}" for name, number, code in _kernel_code_lines()
                  if "NUMBA_NUM_THREADS" in code or "get_thread_id" in code]

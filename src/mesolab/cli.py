@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 
 from mesolab import __version__
@@ -60,7 +59,8 @@ _DELEGATED = {
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
     parser.add_argument("--threads", type=int, default=None, metavar="N",
-                        help="number of compute threads (default: all cores)")
+                        help="number of compute threads (default: all cores; at most "
+                             "the cores Numba sees)")
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
@@ -87,9 +87,12 @@ def _set_threads(threads: int | None) -> None:
         return
     if threads < 1:
         raise InputError(f"--threads must be >= 1 (got {threads})")
-    os.environ["NUMBA_NUM_THREADS"] = str(threads)
     import numba
 
+    # numba.set_num_threads, not the NUMBA_NUM_THREADS variable: the subcommand's module
+    # has imported Numba by now, and once the thread pool runs a changed variable makes
+    # every later compilation fail ("Cannot set NUMBA_NUM_THREADS to a different value
+    # once the threads have been launched"), i.e. every run on a fresh kernel cache
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
 

@@ -139,8 +139,8 @@ _SCRATCH_PAD = 64
 #: nodes per parallel chunk; each chunk allocates its own scratch. Sizing one scratch
 #: block per thread by ``numba.config.NUMBA_NUM_THREADS`` is wrong in a cached kernel:
 #: Numba freezes that value into the machine code, so a kernel cached by a one-thread
-#: process (``NUMBA_NUM_THREADS=1``, ``mesolab run --threads 1``) and loaded by a
-#: two-thread one wrote past its scratch (heap corruption)
+#: process (``NUMBA_NUM_THREADS=1`` in its environment) and loaded by a two-thread
+#: one wrote past its scratch (heap corruption)
 NODES_PER_CHUNK = 64
 
 
