@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from mesolab.errors import InputError
+from mesolab.record.files import create_output_folder
 
 EPILOG = """\
 examples:
@@ -96,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out must be a folder (got the file {str(out)!r})")
-    out.mkdir(parents=True, exist_ok=True)
+    create_output_folder(out)
     quiet = bool(getattr(args, "quiet", False))
     summary = {"mesolab_dic": 1, "reference": str(args.reference),
                "deformed": [str(d) for d in args.deformed], "settings": settings.as_dict(),

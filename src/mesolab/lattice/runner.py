@@ -28,7 +28,7 @@ from mesolab.lattice.scenario import Scenario, step_size
 from mesolab.lattice.state import LatticeState, build_state
 from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
 from mesolab.record import plots
-from mesolab.record.files import save_npz, write_csv, write_json
+from mesolab.record.files import create_output_folder, save_npz, write_csv, write_json
 from mesolab.record.vtk import write_snapshot
 from mesolab.specimen.build import build_specimen
 
@@ -154,7 +154,7 @@ def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
     elif existing and not overwrite:
         raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
                          "--resume to continue that run, --overwrite, or another folder")
-    out.mkdir(parents=True, exist_ok=True)
+    create_output_folder(out)
 
 
 class LatticeRun:

@@ -31,6 +31,7 @@ from mesolab.lattice.verify_runs import (
     run_scenario,
     runs_state,
 )
+from mesolab.record.files import create_output_folder
 
 __all__ = ["CASES", "add_arguments", "run", "run_case", "run_scenario", "runs_state"]
 
@@ -119,7 +120,7 @@ def run(args) -> int:
     if (out / "report.md").exists() and not (resume or overwrite):
         raise InputError(f"--out {str(out)!r} already holds a verify report; use --resume "
                          "to continue it, --overwrite, or another folder")
-    out.mkdir(parents=True, exist_ok=True)
+    create_output_folder(out)
     _RESUME["active"] = bool(resume)
     _SEEDS["count"] = seeds
     try:

@@ -14,6 +14,26 @@ from pathlib import Path
 
 import numpy as np
 
+from mesolab.errors import InputError
+
+
+def create_output_folder(out: Path, option: str = "--out") -> None:
+    """Create the output folder ``out`` with its parents, or fail as bad input.
+
+    A place that cannot hold it (a read-only file system, a missing mount, no
+    permission) raises :class:`~mesolab.errors.InputError` naming ``option``, so the
+    command ends with one line and exit status 2 before anything is written, instead
+    of an ``OSError`` traceback.
+    """
+    out = Path(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InputError(f"{option} {str(out)!r} cannot be created "
+                         f"({error.strerror or error})") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {str(out)!r} is not writable")
+
 
 def atomic_write_text(path: Path, text: str) -> None:
     path = Path(path)

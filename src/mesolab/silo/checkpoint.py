@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.errors import InputError
-from mesolab.record.files import save_npz
+from mesolab.record.files import create_output_folder, save_npz
 
 CHECKPOINT = "checkpoint.npz"
 #: files whose presence means the folder holds (possibly partial) silo results
@@ -77,7 +77,7 @@ def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
     elif existing and not overwrite:
         raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
                          "--resume to continue that run, --overwrite, or another folder")
-    out.mkdir(parents=True, exist_ok=True)
+    create_output_folder(out)
     if overwrite:
         (out / CHECKPOINT).unlink(missing_ok=True)
 
