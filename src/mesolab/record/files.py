@@ -1,5 +1,7 @@
-"""Writing result files so that an interruption never leaves a corrupt one.
+"""Output folders, and result files written so that an interruption never leaves a
+corrupt one.
 
+An output folder that cannot be created is bad input (:func:`create_output_folder`).
 Every file is written to a temporary name in the same folder and renamed over the
 target (atomic on POSIX), so a reader sees either the old or the new content.
 """
