@@ -252,6 +252,12 @@ def case_tension_grading(out: Path, quick: bool) -> dict:
               (f"pre-peak non-linearity falls with decreasing d50 (Sect. 5.3, seed "
                f"means; {difference(values(small, 4), values(large, 4))})",
                mean(small, 4) < mean(large, 4))]
+    if quick and len(seeds) < 100:
+        # measured with --seeds 100 (docs/verification.md): the strength difference is a
+        # third of one specimen's scatter, so a few seeds give either sign
+        rows.append(f"{len(seeds)} seeds do not decide these trends: over seeds 1-100 "
+                    "(--seeds 100) both hold at these quick sizes, each mean difference "
+                    "more than twice its standard error (docs/verification.md, 2026-12-17)")
     return {"title": "Three-phase tension vs mean aggregate size (Sect. 5.3, Figs. 5.17-5.18)",
             "thesis": "strength and pre-peak non-linearity decrease with decreasing mean "
                       "aggregate diameter (50 %, d50 = 3.5 mm on 2-8 mm against d50 = 12 mm "
