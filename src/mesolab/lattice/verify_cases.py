@@ -428,6 +428,17 @@ def case_bending(out: Path, quick: bool) -> dict:
                     f"mm, {curve[-1, 2] / 1e3:.2f} kN; first broken beams at the notch: "
                     f"{from_notch}")
         r["_from_notch"] = from_notch
+    # Fig. 5.29 c: the small beam again with p = 0.6 in compression too, i.e. Table 5.5's
+    # phases (Table 5.6 is Table 5.5 with p 0.2 in compression), the same specimen
+    same_p = bending(depths[0], cell, d_range=d_range)
+    same_p["phases"]["preset"] = "three-phase-5.5"
+    stiff = run_scenario(same_p, out / f"D{depths[0] * 1e3:.0f}mm_p0.6")
+    stiff_ratio = energy_ductility(stiff)
+    rows.append(f"D = {depths[0] * 1e3:.0f} mm with p = 0.6 in compression too (Table 5.5's "
+                f"phases, Fig. 5.29 c): peak force {stiff['peak_force'] / 1e3:.2f} kN at "
+                f"deflection {stiff['deflection_at_peak'] * 1e3:.3f} mm; post/pre-peak work "
+                f"{stiff_ratio:.3f} against {work_ratio[0]:.3f} with p = 0.2 in compression; "
+                f"stop: {stiff['stop_reason']}")
     ratio = runs[1]["peak_force"] / runs[0]["peak_force"]
     thesis_ratio = THESIS_BENDING_FORCE[1] / THESIS_BENDING_FORCE[0]
     checks = [("larger beam carries more force (Sect. 5.7)",
@@ -446,17 +457,23 @@ def case_bending(out: Path, quick: bool) -> dict:
               # the record resolves, so it is shown but not judged
               ("the larger beam more brittle: a smaller post- over pre-peak work of the "
                "load (the thesis's ductility, Sect. 5.1, 5.7)",
-               work_ratio[1] < work_ratio[0])]
+               work_ratio[1] < work_ratio[0]),
+              ("with p = 0.6 in compression too the small beam is more brittle: a smaller "
+               "post- over pre-peak work of the load (Sect. 5.7, Fig. 5.29 a, c)",
+               stiff_ratio < work_ratio[0])]
     if not quick:
         checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7)",
                        all(abs(r["peak_force"] - f) < 0.3 * f
                            for r, f in zip(runs, THESIS_BENDING_FORCE, strict=True))))
     return {"title": "Three-point bending (Sect. 5.7, Fig. 3.13)",
             "thesis": "peak force about 2.5 kN (D = 80 mm) and 4 kN (D = 160 mm), 40 mm "
-                      "thick, the larger beam more brittle, crack from the notch",
+                      "thick, the larger beam more brittle, crack from the notch; with the "
+                      "same p = 0.6 in tension and compression the small beam is more "
+                      "brittle (Fig. 5.29 a, c)",
             "rows": rows, "checks": checks,
             "plot_force": [(f"D = {d * 1e3:.0f} mm", r) for d, r in zip(depths, runs,
-                                                                       strict=True)]}
+                                                                       strict=True)]
+            + [(f"D = {depths[0] * 1e3:.0f} mm, p = 0.6 in compression", stiff)]}
 
 
 #: Path 4c holds the shear at F_s,max, the largest shear force the specimen sustains
