@@ -24,6 +24,7 @@ from mesolab.analysis.curves import (
     nonlinearity,
     work_of_fracture,
 )
+from mesolab.lattice.verify_calibration import case_calibration
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 
 ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
@@ -725,7 +726,8 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
             + [("5 cm square, 2D", flat)]}
 
 
-CASES = {"tension_density": case_tension_density,
+#: the cases in the thesis's order (Sect. 5.1 first)
+CASES = {"calibration": case_calibration, "tension_density": case_tension_density,
          "tension_grading": case_tension_grading, "size_effect": case_size_effect,
          "nonlocal": case_nonlocal, "bending": case_bending,
          "nooru_mohamed": case_nooru_mohamed, "compression": case_compression,

@@ -1,0 +1,53 @@
+"""The Sect. 5.1 case of ``mesolab verify``: its scenarios and its crack measure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mesolab.lattice.scenario import parse_scenario
+from mesolab.lattice.verify_calibration import (
+    COMPRESSION_P,
+    TENSION_P,
+    _rising,
+    broken_inclination,
+    one_phase,
+)
+from mesolab.record.files import write_csv
+from mesolab.specimen.build import build_specimen
+
+
+def test_scenarios_are_table_5_1s_one_phase_lattice():
+    tension = parse_scenario(one_phase("tension", 0.1, 0.001, 0.025, 0.001, notch=True))
+    assert tension.material.k_l == 1.0 and tension.material.eps_min == 0.0002
+    assert tension.material.p == 0.025 and tension.material.p_compression is None
+    (notch,) = tension.specimen.notches
+    assert (notch.x, notch.y) == (0.0, 0.05)  # mid-height of the left side
+    compression = parse_scenario(one_phase("compression", 0.1, 0.002, 0.6, 0.003))
+    assert compression.loading.test == "compression" and compression.loading.edges == "smooth"
+    assert not compression.specimen.notches
+    assert set(TENSION_P) <= set(COMPRESSION_P)  # Fig. 5.6's cases are among Table 5.1's
+
+
+def test_broken_inclination_is_the_removed_beams_mean_angle_from_the_horizontal(tmp_path):
+    data = one_phase("compression", 0.02, 0.002, 0.3, 0.003)
+    specimen = build_specimen(parse_scenario(data).specimen)
+    vector = specimen.position[specimen.beams[:, 1]] - specimen.position[specimen.beams[:, 0]]
+    angle = np.degrees(np.arctan2(np.abs(vector[:, 1]), np.abs(vector[:, 0])))
+    flat, steep = int(np.argmin(angle)), int(np.argmax(angle))
+    assert angle[flat] < 15 and angle[steep] > 75
+
+    def measured(beams):
+        write_csv(tmp_path / "broken.csv", ("step", "beam", "x", "y", "z", "phase", "strain"),
+                  [(1, b, 0.0, 0.0, 0.0, 0, 0.0) for b in beams])
+        return broken_inclination(data, {"_out": str(tmp_path)})
+
+    assert measured([flat]) == pytest.approx(angle[flat])
+    assert measured([flat, steep]) == pytest.approx(0.5 * (angle[flat] + angle[steep]))
+    assert np.isnan(measured([]))
+
+
+def test_rising_means_strictly_increasing():
+    assert _rising([1.0, 2.0, 3.5])
+    assert not _rising([1.0, 1.0, 2.0])
+    assert not _rising([3.0, 2.0, 4.0])
