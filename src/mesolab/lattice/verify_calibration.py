@@ -54,11 +54,16 @@ def one_phase(test: str, size: float, cell: float, p: float, max_strain: float,
         # "a small notch at mid-height of the left side" (as examples/tension_2d.toml)
         specimen["notches"] = [{"x": 0.0, "y": size / 2, "width": 2 * cell,
                                 "depth": 0.05 * size}]
-    return {"specimen": specimen,
+    data = {"specimen": specimen,
             "material": {"k_l": 1.0, "p": p, "eps_min": 0.0002, "young": 20e9},
             "loading": {"test": test, "edges": "smooth", "max_strain": max_strain,
                         "stop_at_fraction_of_peak": 0.2},
             "output": {"every": 20 if test == "tension" else 100, "vtk_every": 0}}
+    if test == "compression":
+        # to 0.003 a 10 cm square at g = 2 mm takes 375 000 steps (Eq. 4.26 increments);
+        # the default max_steps (200 000) stopped the full mode's runs at 0.0016
+        data["loading"]["max_steps"] = 2_000_000
+    return data
 
 
 def _broken(r: dict) -> np.ndarray:

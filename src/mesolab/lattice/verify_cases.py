@@ -26,6 +26,8 @@ from mesolab.analysis.curves import (
 )
 from mesolab.lattice.verify_calibration import case_calibration
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
+from mesolab.lattice.verify_statistics import difference, mean_error, quartiles
+from mesolab.lattice.verify_two_phase import case_two_phase
 
 ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
 
@@ -37,33 +39,6 @@ THESIS_PEAK_STRAIN = (0.0002, 0.0006)
 PEAK_STRAIN_ROUNDED = (THESIS_PEAK_STRAIN[0] - 0.00005, THESIS_PEAK_STRAIN[1] + 0.00005)
 #: Sect. 5.7: peak forces of the D = 80 and 160 mm notched beams, 40 mm thick, N
 THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
-
-
-# -- statistics of a seed set, for the report ---------------------------------------
-def difference(first, second, scale: float = 1.0, unit: str = "",
-               decimals: int = 2) -> str:
-    """``first - second`` of two seed sets' means with its standard error, as a check's
-    note: ``"difference 0.35 +- 0.41 MPa"`` (``scale`` divides both; NaN error for
-    single runs). Tells a trend resolved by its seeds from one inside their scatter."""
-    (a, a_error), (b, b_error) = mean_error(first), mean_error(second)
-    error = float(np.hypot(a_error, b_error))
-    return (f"difference {(a - b) / scale:.{decimals}f} +- {error / scale:.{decimals}f}"
-            + (f" {unit}" if unit else ""))
-
-
-def quartiles(values) -> str:
-    """The middle half of a seed set's values, ``"quartiles 0.24-2.12"``: the spread a
-    median ductility comes with (its values range over two decades between seeds)."""
-    low, high = np.nanpercentile(np.asarray(values, dtype=float), [25, 75])
-    return f"quartiles {low:.2f}-{high:.2f}"
-
-
-def mean_error(values) -> tuple[float, float]:
-    """Mean and its standard error (sample std / sqrt(n); NaN for one value)."""
-    values = np.asarray(values, dtype=float)
-    error = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else \
-        float("nan")
-    return float(np.mean(values)), error
 
 
 # -- scenario builders and the cases ---------------------------------------------------
@@ -727,7 +702,8 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
 
 
 #: the cases in the thesis's order (Sect. 5.1 first)
-CASES = {"calibration": case_calibration, "tension_density": case_tension_density,
+CASES = {"calibration": case_calibration, "two_phase": case_two_phase,
+         "tension_density": case_tension_density,
          "tension_grading": case_tension_grading, "size_effect": case_size_effect,
          "nonlocal": case_nonlocal, "bending": case_bending,
          "nooru_mohamed": case_nooru_mohamed, "compression": case_compression,

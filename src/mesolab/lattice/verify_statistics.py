@@ -1,0 +1,35 @@
+"""Statistics of a seed set for the ``mesolab verify`` report: a mean with its standard
+error, the difference of two sets' means with its own, and the quartiles beside a median.
+With them a trend resolved by its seeds is told from one inside their scatter
+(``--seeds N``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def difference(first, second, scale: float = 1.0, unit: str = "",
+               decimals: int = 2) -> str:
+    """``first - second`` of two seed sets' means with its standard error, as a check's
+    note: ``"difference 0.35 +- 0.41 MPa"`` (``scale`` divides both; NaN error for
+    single runs). Tells a trend resolved by its seeds from one inside their scatter."""
+    (a, a_error), (b, b_error) = mean_error(first), mean_error(second)
+    error = float(np.hypot(a_error, b_error))
+    return (f"difference {(a - b) / scale:.{decimals}f} +- {error / scale:.{decimals}f}"
+            + (f" {unit}" if unit else ""))
+
+
+def quartiles(values) -> str:
+    """The middle half of a seed set's values, ``"quartiles 0.24-2.12"``: the spread a
+    median ductility comes with (its values range over two decades between seeds)."""
+    low, high = np.nanpercentile(np.asarray(values, dtype=float), [25, 75])
+    return f"quartiles {low:.2f}-{high:.2f}"
+
+
+def mean_error(values) -> tuple[float, float]:
+    """Mean and its standard error (sample std / sqrt(n); NaN for one value)."""
+    values = np.asarray(values, dtype=float)
+    error = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else \
+        float("nan")
+    return float(np.mean(values)), error
