@@ -13,7 +13,7 @@ mesolab's stress is normalised so that a one-phase specimen's elastic slope equa
 the report), so its numbers are indicative; the full suite uses larger ones.
 
 This module holds the command line and the report; the cases are in
-``verify_cases``, the running and reading back of their scenarios in ``verify_runs``.
+``verify_cases`` (Sect. 5.1 in ``verify_calibration``, 5.2 in ``verify_two_phase``), the running and reading back of their scenarios in ``verify_runs``.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "1: each run then takes the threads when they are faster, "
                              "which on 2 cores was the quicker way)")
     parser.add_argument("--seeds", type=int, default=None, metavar="N",
-                        help="run the seed-sensitive cases (tension_density, "
+                        help="run the seed-sensitive cases (two_phase, tension_density, "
                              "tension_grading, size_effect with seeds 1..N instead of the "
                              "mode's 2-3; nooru_mohamed on lattices 1..N instead of one): "
                              "their trends lie within a few seeds' scatter (N >= 2)")

@@ -1,12 +1,15 @@
 """The Chapter 5 cases of ``mesolab verify`` (Sect. 5.3-5.8), each beside the thesis.
 
+Sect. 5.1 (the calibration of p) is in ``verify_calibration`` and Sect. 5.2 (aggregates
+without an interface) in ``verify_two_phase``; :data:`CASES` lists them all in order.
+
 A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`bending`, :func:`nooru_mohamed`), runs them through
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
-statistical cases (tension_density, tension_grading, size_effect, and nooru_mohamed's
-lattices) take their seeds from :func:`~mesolab.lattice.verify_runs.seeds_for`
+statistical cases (two_phase, tension_density, tension_grading, size_effect, and
+nooru_mohamed's lattices) take their seeds from :func:`~mesolab.lattice.verify_runs.seeds_for`
 (``--seeds N``) and state each trend with its standard error.
 """
 
