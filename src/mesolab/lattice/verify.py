@@ -38,7 +38,7 @@ __all__ = ["CASES", "add_arguments", "run", "run_case", "run_scenario", "runs_st
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (7-11 min on 2 "
+                        help="smaller specimens, coarser g, fewer seeds (10-14 min on 2 "
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
