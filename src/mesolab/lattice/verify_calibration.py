@@ -43,6 +43,8 @@ COMPRESSION_STRAIN_READING = 0.5e-4
 #: "elastic-purely brittle": linear up to the peak, read as a pre-peak non-linearity
 #: (1 - secant / E0, ``curves.nonlinearity``) below this
 PURELY_BRITTLE_NONLINEARITY = 0.05
+#: Table 5.1: local eps_min of every case
+EPS_MIN = 0.0002
 
 
 def one_phase(test: str, size: float, cell: float, p: float, max_strain: float,
@@ -55,7 +57,7 @@ def one_phase(test: str, size: float, cell: float, p: float, max_strain: float,
         specimen["notches"] = [{"x": 0.0, "y": size / 2, "width": 2 * cell,
                                 "depth": 0.05 * size}]
     data = {"specimen": specimen,
-            "material": {"k_l": 1.0, "p": p, "eps_min": 0.0002, "young": 20e9},
+            "material": {"k_l": 1.0, "p": p, "eps_min": EPS_MIN, "young": 20e9},
             "loading": {"test": test, "edges": "smooth", "max_strain": max_strain,
                         "stop_at_fraction_of_peak": 0.2},
             "output": {"every": 20 if test == "tension" else 100, "vtk_every": 0}}
@@ -103,8 +105,10 @@ def case_calibration(out: Path, quick: bool) -> dict:
     # thesis's 10 cm, at g = 1 mm in tension and 2 mm in compression (at 1 mm each
     # compression run to 0.003 takes 750 000 steps)
     size = 0.05 if quick else 0.1
-    tension = [run_scenario(one_phase("tension", size, 0.001, p, 0.001, notch=True),
-                            out / f"tension_p{p}") for p in TENSION_P]
+    tension_data = [one_phase("tension", size, 0.001, p, 0.001, notch=True)
+                    for p in TENSION_P]
+    tension = [run_scenario(data, out / f"tension_p{p}")
+               for p, data in zip(TENSION_P, tension_data, strict=True)]
     compression_data = [one_phase("compression", size, 0.002, p, 0.003)
                         for p in COMPRESSION_P]
     compression = [run_scenario(data, out / f"compression_p{p}")
@@ -115,7 +119,9 @@ def case_calibration(out: Path, quick: bool) -> dict:
     t_strain = [r["strain_at_peak"] for r in tension]
     t_duct = [energy_ductility(r) for r in tension]
     starts, spread = [], []
-    tip = np.array([0.05 * size, size / 2])
+    # the notch's tip, from the scenario that cut it (the same for every p)
+    notch = tension_data[0]["specimen"]["notches"][0]
+    tip = np.array([notch["x"] + notch["depth"], notch["y"]])
     for p, r in zip(TENSION_P, tension, strict=True):
         broken = _broken(r)
         first = broken[np.argsort(broken[:, 0], kind="stable")[:5], 2:4] if len(broken) \
@@ -145,7 +151,7 @@ def case_calibration(out: Path, quick: bool) -> dict:
     brittle = abs(compression[0]["strain_at_peak"])
     c_range = (THESIS_BRITTLE_COMPRESSION_PEAK_STRAIN - COMPRESSION_STRAIN_READING,
                THESIS_BRITTLE_COMPRESSION_PEAK_STRAIN + COMPRESSION_STRAIN_READING)
-    measured = [(p, d) for p, d in zip(COMPRESSION_P, c_duct, strict=True) if np.isfinite(d)]
+    measured = [d for d in c_duct if np.isfinite(d)]  # in the order of p
     steep = [a for p, a in zip(COMPRESSION_P, angle, strict=True) if p > 0.2]
     inclined = [a for p, a in zip(COMPRESSION_P, angle, strict=True) if p < 0.1]
     checks = [
@@ -158,15 +164,15 @@ def case_calibration(out: Path, quick: bool) -> dict:
         (f"tension: peak strain about {low:.5f}-{high:.5f}, read as "
          f"{t_range[0]:.6f}-{t_range[1]:.6f} ({', '.join(f'{e:.2e}' for e in t_strain)})",
          all(t_range[0] <= e <= t_range[1] for e in t_strain)),
-        ("tension: peak strain smaller than the local eps_min = 0.0002",
-         all(e < 0.0002 for e in t_strain)),
+        (f"tension: peak strain smaller than the local eps_min = {EPS_MIN}",
+         all(e < EPS_MIN for e in t_strain)),
         ("tension: the crack starts at the notch (first 5 removed beams within 0.1 of "
          "the side of its tip) and runs almost horizontally (their height spread below "
          "0.1 of the side)",
          all(s < 0.1 * size for s in starts) and all(s < 0.1 * size for s in spread)),
         ("compression: strength increases with p (Fig. 5.1)", _rising(c_strength)),
         ("compression: ductility increases with p, over the runs that soften to half "
-         "their peak (Fig. 5.1)", len(measured) > 1 and _rising([d for _, d in measured])),
+         "their peak (Fig. 5.1)", len(measured) > 1 and _rising(measured)),
         (f"compression, p = 0.001: peak strain about {THESIS_BRITTLE_COMPRESSION_PEAK_STRAIN}"
          f", read as {c_range[0]:.5f}-{c_range[1]:.5f} ({brittle:.2e})",
          c_range[0] <= brittle <= c_range[1]),
