@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from mesolab.core import checkpoint
 from mesolab.errors import InputError
-from mesolab.silo import analysis, checkpoint, render
+from mesolab.silo import analysis, render
 from mesolab.silo.geometry import PAD, SiloGrid, build_silo
 from mesolab.silo.lattice_gas import LatticeGas
 
@@ -90,7 +91,7 @@ def run_gas(setup: GasSetup, scenario, out: Path, progress: bool, resume: bool =
     """Run the set-up phases and the recorded run; write the outputs into ``out``.
 
     With ``resume`` the run continues from ``out/checkpoint.npz`` (settling or recording)
-    to the same results as an uninterrupted run (:mod:`mesolab.silo.checkpoint`).
+    to the same results as an uninterrupted run (:mod:`mesolab.core.checkpoint`).
     """
     gas, silo, run = setup.gas, setup.silo, scenario.run
     total = run.steps if run.steps is not None else run.max_steps

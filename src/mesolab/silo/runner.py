@@ -27,13 +27,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from mesolab.core import checkpoint
 from mesolab.errors import InputError
 from mesolab.record.files import atomic_write_text, write_json
-from mesolab.silo import analysis, checkpoint, render
+from mesolab.silo import analysis, render
 from mesolab.silo._kernels import occupancy_add
 from mesolab.silo.geometry import PAD, build_silo
 from mesolab.silo.scenario import Scenario
 from mesolab.silo.voids import VoidAutomaton
+
+#: files whose presence means the folder holds (possibly partial) silo results
+RESULT_FILES = ("summary.json", "discharge.csv", "flow_counts.npy", checkpoint.CHECKPOINT)
 
 
 def prepare(scenario: Scenario):
@@ -90,7 +94,7 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
     """Discharge the silo with the void automaton and write all outputs to ``out``.
 
     With ``resume`` the run continues from ``out/checkpoint.npz``
-    (:mod:`mesolab.silo.checkpoint`) to the same results as an uninterrupted run.
+    (:mod:`mesolab.core.checkpoint`) to the same results as an uninterrupted run.
     """
     run = scenario.run
     silo = automaton.silo
@@ -250,7 +254,7 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
     """Prepare (validating everything), check ``out`` (:func:`checkpoint.prepare_output`),
     then run, or with ``resume`` continue from the checkpoint, and write results."""
     prepared = prepare(scenario)
-    checkpoint.prepare_output(out, resume, overwrite)
+    checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
     if scenario.automaton.model == "lattice_gas":
         from mesolab.silo.gas_runner import run_gas
 

@@ -1,12 +1,9 @@
-"""Checkpoints of silo runs: periodic atomic saves, ``--resume``, Ctrl-C / SIGTERM.
+"""Checkpoints of engine runs: periodic atomic saves, ``--resume``, Ctrl-C / SIGTERM.
 
-A silo run is deterministic given its scenario: every random draw of both automata is a
-hash of (seed, step, cell, stream) (:func:`mesolab.silo._kernels.cell_hash`), so the
-"random number generator state" is the step counter, and a checkpoint that holds the
-automaton arrays, the step and the run loop's records continues to the same
-``discharge.csv``, ``flow_counts.npy`` and ``summary.json`` as an uninterrupted run.
-(The set-up draws of :meth:`LatticeGas.fill` use a seeded NumPy generator once, before
-the first step; they are part of the saved state, not redrawn.)
+Shared by every subpackage whose run is a state advanced by a loop (the silo automata,
+:class:`mesolab.core.simulation.Simulation` for DEM and FEM). A checkpoint holds the
+state's arrays, the step and the run loop's records, so a deterministic run continued
+from it ends with the same results as an uninterrupted one.
 
 Signals are deferred: SIGINT and SIGTERM set a flag that the run loop checks between
 chunks, where the state is consistent, so the checkpoint written on an interruption
@@ -28,8 +25,8 @@ from mesolab.errors import InputError
 from mesolab.record.files import create_output_folder, save_npz
 
 CHECKPOINT = "checkpoint.npz"
-#: files whose presence means the folder holds (possibly partial) silo results
-RESULT_FILES = ("summary.json", "discharge.csv", "flow_counts.npy", CHECKPOINT)
+#: files whose presence means a folder holds (possibly partial) results of some run
+RESULT_FILES = ("summary.json", CHECKPOINT)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -54,17 +51,19 @@ def save_if_due(guard, loop: dict, started: float, save) -> float:
     return saving
 
 
-def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
+def prepare_output(out: Path, resume: bool, overwrite: bool = False,
+                   result_files: tuple[str, ...] = RESULT_FILES) -> None:
     """Check the result folder before anything is written to it (lattice-runner rules).
 
     Without ``resume`` or ``overwrite`` a folder that already holds results is refused;
     ``resume`` needs the checkpoint of an unfinished run; ``overwrite`` removes a stale
-    checkpoint so that a later ``--resume`` cannot mix two runs.
+    checkpoint so that a later ``--resume`` cannot mix two runs. ``result_files`` are the
+    names whose presence means the folder holds (possibly partial) results.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} exists and is not a folder")
-    existing = [name for name in RESULT_FILES if (out / name).exists()]
+    existing = [name for name in result_files if (out / name).exists()]
     if resume and overwrite:
         raise InputError("--resume and --overwrite exclude each other (got both)")
     if resume:
@@ -102,7 +101,7 @@ def load(out: Path, scenario) -> tuple[dict, dict]:
             arrays = {name[2:]: data[name] for name in data.files if name.startswith("a_")}
             meta = json.loads(str(data["meta"]))
     except (OSError, ValueError, KeyError) as error:
-        raise InputError(f"{str(path)!r} is not a readable silo checkpoint ({error})") from None
+        raise InputError(f"{str(path)!r} is not a readable checkpoint ({error})") from None
     if meta.get("scenario") != scenario_echo(scenario):
         raise InputError(f"{str(path)!r} was written by a different scenario; resume with "
                          "the same scenario file")
