@@ -254,3 +254,19 @@ def test_help_is_available(capsys):
     text = capsys.readouterr().out
     for word in ("demo", "run", "dic", "silo", "bench"):
         assert word in text
+
+
+def test_overwrite_removes_a_stale_checkpoint_and_excludes_resume(finished, tmp_path, capsys):
+    """An interrupted run's checkpoint must not outlive ``--overwrite``: a fresh run that
+    is stopped before its first save would otherwise ``--resume`` the replaced run into
+    the new run's files."""
+    from mesolab.lattice.runner import prepare_output
+
+    _, scenario, out = finished
+    target = tmp_path / "stale"
+    target.mkdir()
+    (target / "checkpoint.npz").write_bytes(b"an older run's checkpoint")
+    prepare_output(target, resume=False, overwrite=True)
+    assert not (target / "checkpoint.npz").exists()
+    assert run(["run", str(scenario), "--out", str(out), "--resume", "--overwrite"]) == 2
+    assert "exclude each other" in capsys.readouterr().err

@@ -21,6 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mesolab.analysis.stress import Row, SpecimenGauge, StressCalibration
+from mesolab.core import checkpoint
 from mesolab.errors import InputError
 from mesolab.lattice.model import Lattice
 from mesolab.lattice.progress import ProgressLines
@@ -28,7 +29,7 @@ from mesolab.lattice.scenario import Scenario, step_size
 from mesolab.lattice.state import LatticeState, build_state
 from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
 from mesolab.record import plots
-from mesolab.record.files import create_output_folder, save_npz, write_csv, write_json
+from mesolab.record.files import save_npz, write_csv, write_json
 from mesolab.record.vtk import write_snapshot
 from mesolab.specimen.build import build_specimen
 
@@ -142,19 +143,14 @@ def deferred_interrupts():
 
 
 def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
-    """Check the output folder before anything is written to it."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {str(out)!r} exists and is not a folder")
-    existing = [name for name in RESULT_FILES if (out / name).exists()]
-    if resume:
-        if not (out / "checkpoint.npz").exists():
-            raise InputError(f"--resume needs {str(out / 'checkpoint.npz')!r}, which does "
-                             "not exist (run without --resume first)")
-    elif existing and not overwrite:
-        raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
-                         "--resume to continue that run, --overwrite, or another folder")
-    create_output_folder(out)
+    """Check the output folder before anything is written to it.
+
+    The rules of every mesolab run (:func:`mesolab.core.checkpoint.prepare_output`):
+    results already there are refused unless ``resume`` or ``overwrite``; ``resume``
+    needs a checkpoint; ``overwrite`` removes a stale one, so that a later ``--resume``
+    cannot continue the replaced run into the new run's files.
+    """
+    checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
 
 
 class LatticeRun:

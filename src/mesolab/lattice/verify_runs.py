@@ -93,7 +93,7 @@ def run_scenario(data: dict, out: Path) -> dict:
         out.mkdir(parents=True, exist_ok=True)
         if not resume:
             (out / "scenario.toml").write_text(text)
-        prepare_output(out, resume=resume, overwrite=True)
+        prepare_output(out, resume=resume, overwrite=not resume)
         specimen, materials, phase = materials_and_phases(scenario)
         label = _run_label(out)
         lines = ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
