@@ -20,7 +20,8 @@ from mesolab.errors import InputError
 
 DESCRIPTION = """\
 mesolab: meso-scale discrete models of brittle and granular materials
-(Kozicki 2007: Lattice Geometrical Model, digital image correlation, silo automata).
+(Kozicki 2007: Lattice Geometrical Model, digital image correlation, silo automata,
+sphere DEM and explicit FEM in one engine framework).
 
 Start with `mesolab demo`: it builds a 2D concrete specimen, pulls it apart until it
 breaks (about a minute) and tells you where the pictures are. Then copy a scenario
@@ -34,6 +35,7 @@ examples:
   mesolab run examples/tension_2d.toml --out runs/tension --resume   # after Ctrl-C
   mesolab dic ref.png def1.png def2.png --subset 31 --step 10 --method icgn --out dic
   mesolab silo examples/silo/mass_flow.toml --out silo
+  mesolab fem examples/fem/uniaxial_extension.toml --out fem
   mesolab bench
 
 Exit status: 0 success, 2 bad input (one-line message), 1 internal failure.
@@ -51,6 +53,8 @@ _DELEGATED = {
             "digital image correlation: displacement and strain maps from images"),
     "silo": ("mesolab.silo.cli", "add_arguments", "run",
              "cellular automata for granular flow in silos"),
+    "fem": ("mesolab.fem.cli", "add_arguments", "run",
+            "explicit finite elements (App. B): a tetrahedral beam in uniaxial extension"),
     "bench": ("mesolab.lattice.bench", "add_arguments", "run",
               "print throughput figures for this machine"),
 }

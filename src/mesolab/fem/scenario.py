@@ -1,0 +1,124 @@
+"""FEM scenario files: the ``[mesh]``, ``[material]``, ``[test]`` and ``[run]`` tables (SI).
+
+``[mesh]`` maps onto :func:`mesolab.fem.box_mesh` (or :func:`mesolab.fem.read_mesh` with
+``file``), ``[material]`` and ``[test]`` onto :func:`mesolab.fem.setups.uniaxial_extension`,
+``[run]`` onto the time step, the damping of :class:`mesolab.fem.CentralDifference` and
+what is recorded. Every bad value is a one-line :class:`InputError` naming its key.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from mesolab.config import Strict, validate
+from mesolab.errors import InputError
+
+TABLES = ("mesh", "material", "test", "run")
+BOX_KEYS = ("length", "width", "height", "divisions")
+
+
+class MeshTable(Strict):
+    """``[mesh]``: a structured beam ``length x width x height`` [m], or a mesh file."""
+
+    file: str | None = None
+    length: float | None = Field(default=None, gt=0)
+    width: float | None = Field(default=None, gt=0)
+    height: float | None = Field(default=None, gt=0)
+    divisions: list[int] | None = None
+    scheme: Literal["five", "six"] = "six"
+    distortion: float = Field(default=0.0, ge=0, lt=0.3)
+    seed: int = Field(default=1, ge=0, lt=2**63)
+
+    @field_validator("divisions")
+    @classmethod
+    def _divisions(cls, value):
+        if value is not None and (len(value) != 3 or min(value) < 1 or max(value) > 2000):
+            raise ValueError("must be 3 integers in 1..2000")
+        return value
+
+    def check_source(self) -> None:
+        """InputError unless the table gives either ``file`` or all of the box's keys."""
+        given = [key for key in BOX_KEYS if getattr(self, key) is not None]
+        if self.file is not None and given:
+            raise InputError(f"mesh.{given[0]} does not apply with mesh.file (the file gives "
+                             f"the mesh; got {getattr(self, given[0])!r})")
+        missing = [key for key in BOX_KEYS if getattr(self, key) is None]
+        if self.file is None and missing:
+            raise InputError(f"mesh.{missing[0]} is required (or give mesh.file)")
+
+
+class MaterialTable(Strict):
+    """``[material]``: isotropic linear elasticity."""
+
+    young_modulus: float = Field(gt=0, allow_inf_nan=False)
+    poisson_ratio: float = Field(gt=-1, lt=0.5)
+    density: float = Field(gt=0, allow_inf_nan=False)
+
+
+class SetupTable(Strict):
+    """``[test]``: the loading (only ``uniaxial_extension``, Fig. B.5, so far)."""
+
+    type: Literal["uniaxial_extension"] = "uniaxial_extension"
+    strain: float = Field(default=1e-3, ge=-0.05, le=0.05)
+    strain_rate: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    ramp_fraction: float = Field(default=0.1, ge=0, lt=1)
+    gravity: list[float] = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    @field_validator("strain")
+    @classmethod
+    def _nonzero(cls, value):
+        if value == 0:
+            raise ValueError("must be nonzero")
+        return value
+
+    @field_validator("gravity")
+    @classmethod
+    def _vector(cls, value):
+        if len(value) != 3:
+            raise ValueError("must be 3 numbers in m/s^2")
+        return value
+
+
+class RunTable(Strict):
+    """``[run]``: time step, damping, records and checkpoints."""
+
+    time_step: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    #: fraction of the (already conservative) critical time step when time_step is not given
+    safety: float = Field(default=0.8, gt=0, le=1)
+    local_damping: float = Field(default=0.3, ge=0, lt=1)
+    mass_damping: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    record_every: int | None = Field(default=None, ge=1)
+    #: VTU snapshots, evenly spaced from step 0 to the last
+    snapshots: int = Field(default=3, ge=0, le=1000)
+    #: wall seconds between checkpoints (``--resume``); Ctrl-C/SIGTERM always writes one
+    checkpoint_seconds: float = Field(default=60.0, gt=0)
+
+
+class Scenario(Strict):
+    """A whole FEM scenario file."""
+
+    mesh: MeshTable
+    material: MaterialTable
+    test: SetupTable = Field(default_factory=SetupTable)
+    run: RunTable = Field(default_factory=RunTable)
+
+
+def load(data: dict) -> Scenario:
+    """Validate a parsed scenario table by table; one-line :class:`InputError` if bad."""
+    if not isinstance(data, dict):
+        raise InputError(f"scenario must be a table (got {data!r})")
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise InputError(f"{unknown[0]} is not a known table (expected {', '.join(TABLES)})")
+    for table in ("mesh", "material"):
+        if table not in data:
+            raise InputError(f"[{table}] table is required but missing")
+    mesh = validate(MeshTable, data["mesh"], prefix="mesh")
+    mesh.check_source()
+    tables = {"mesh": mesh,
+              "material": validate(MaterialTable, data["material"], prefix="material"),
+              "test": validate(SetupTable, data.get("test"), prefix="test"),
+              "run": validate(RunTable, data.get("run"), prefix="run")}
+    return Scenario(**tables)

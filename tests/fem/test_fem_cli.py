@@ -1,0 +1,197 @@
+"""``mesolab fem``: scenario validation, outputs, exit statuses, ``--resume``."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from mesolab import cli
+from mesolab.core import Simulation
+from mesolab.errors import InputError
+from mesolab.fem.scenario import load
+
+SCENARIO = """
+[mesh]
+length = 0.2
+width = 0.05
+height = 0.05
+divisions = [6, 2, 2]
+{mesh}
+[material]
+young_modulus = 30e9
+poisson_ratio = 0.2
+density = 2400.0
+{material}
+[test]
+strain = 1e-3
+{test}
+[run]
+snapshots = 3
+record_every = 25
+{run}
+"""
+
+
+@pytest.fixture
+def main():
+    """The top-level ``mesolab`` entry point."""
+    return cli.main
+
+
+def write(tmp_path, name="scenario.toml", **tables):
+    path = tmp_path / name
+    path.write_text(SCENARIO.format(**{key: tables.get(key, "") for key in
+                                       ("mesh", "material", "test", "run")}))
+    return path
+
+
+def parse(text):
+    from mesolab.config import tomllib
+
+    return tomllib.loads(text)
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("scheme", "colour = 'red'\nscheme", "mesh.colour is not a known key"),
+    ("[6, 2, 2]", "[6, 2]", "mesh.divisions: must be 3 integers"),
+    ("length = 0.2", "length = 0.2\nfile = 'beam.msh'", "mesh.length does not apply with mesh.file"),
+    ("length = 0.2", "", "mesh.length is required"),
+    ("density = 2400.0", "density = -1.0", "material.density"),
+    ("poisson_ratio = 0.2", "poisson_ratio = 0.5", "material.poisson_ratio"),
+    ("strain = 1e-3", "strain = 0.0", "test.strain: must be nonzero"),
+    ("strain = 1e-3", "gravity = [0.0, -9.81]", "test.gravity: must be 3 numbers"),
+    ("strain = 1e-3", "type = 'torsion'", "test.type"),
+    ("snapshots = 3", "safety = 1.5", "run.safety"),
+    ("record_every = 25", "record_every = 0", "run.record_every"),
+])
+def test_scenario_errors_name_the_key(old, new, message):
+    text = SCENARIO.format(mesh="scheme = 'six'", material="", test="", run="")
+    assert old in text
+    with pytest.raises(InputError, match=message) as error:
+        load(parse(text.replace(old, new)))
+    assert "\n" not in str(error.value)
+
+
+def test_scenario_needs_mesh_and_material_and_known_tables():
+    with pytest.raises(InputError, match=r"\[material\] table is required"):
+        load({"mesh": {"length": 1, "width": 1, "height": 1, "divisions": [1, 1, 1]}})
+    with pytest.raises(InputError, match="solver is not a known table"):
+        load({"solver": {}})
+    assert load(parse(SCENARIO.format(mesh="", material="", test="", run=""))).mesh.scheme == "six"
+
+
+def test_run_writes_all_outputs(tmp_path, main):
+    out = tmp_path / "out"
+    assert main(["fem", str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["young_modulus"] == pytest.approx(30e9, rel=1e-2)
+    assert summary["poisson_ratio"] == pytest.approx(0.2, rel=1e-2)
+    assert summary["nodes"] == 7 * 3 * 3 and summary["elements"] == 6 * 6 * 2 * 2
+    assert summary["time_step"] <= summary["critical_time_step"]
+    assert summary["scenario"]["material"]["young_modulus"] == 30e9
+    assert (out / "curve.csv").read_text().startswith("step,strain,stress,lateral_strain\n")
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+    assert curve[-1, 0] == summary["steps"] and curve[-1, 1] == pytest.approx(1e-3, rel=1e-2)
+    assert (curve[1:, 2] > 0).all() and (curve[1:, 3] < 0).all()   # tension, contraction
+    assert (out / "curve.png").is_file() and not (out / "checkpoint.npz").exists()
+    snapshots = sorted(p.name for p in out.glob("mesh_*.vtu"))
+    assert snapshots == summary["snapshots"] and len(snapshots) == 3
+    import meshio
+
+    last = meshio.read(out / snapshots[-1])
+    assert last.point_data["displacement"].shape == (summary["nodes"], 3)
+    stress = last.cell_data["stress"][0]
+    assert stress.shape == (summary["elements"], 9)
+    assert stress[:, 0].mean() == pytest.approx(summary["final_stress"], rel=1e-2)
+
+
+@pytest.mark.parametrize("tables, message", [
+    ({"material": "colour = 1"}, "material.colour"),
+    ({"mesh": "distortion = 0.1\nseed = -1"}, "mesh.seed"),
+    ({"run": "time_step = 1.0"}, "run.time_step must be <="),
+])
+def test_bad_input_exits_2_without_touching_results(tmp_path, capsys, main, tables, message):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("precious")
+    assert main(["fem", str(write(tmp_path, **tables)), "--out", str(out), "--quiet"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert message in error and "\n" not in error
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert (out / "summary.json").read_text() == "precious"
+
+
+def test_missing_file_and_occupied_folder_exit_2(tmp_path, main):
+    assert main(["fem", str(tmp_path / "nope.toml"), "--quiet"]) == 2
+    out = tmp_path / "out"
+    path = write(tmp_path)
+    assert main(["fem", str(path), "--out", str(out), "--quiet"]) == 0
+    assert main(["fem", str(path), "--out", str(out), "--quiet"]) == 2          # results there
+    assert main(["fem", str(path), "--out", str(out), "--quiet", "--resume"]) == 2  # complete
+    assert main(["fem", str(path), "--out", str(out), "--quiet", "--overwrite"]) == 0
+
+
+def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, main):
+    path = write(tmp_path)
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert main(["fem", str(path), "--out", str(whole), "--quiet"]) == 0
+    original = Simulation.run
+    calls = {"n": 0}
+
+    def run(self, *args, **kwargs):
+        taken = original(self, *args, **kwargs)
+        calls["n"] += 1
+        if calls["n"] == 7:
+            os.kill(os.getpid(), signal.SIGINT)     # Ctrl-C in the middle of the run
+        return taken
+
+    monkeypatch.setattr(Simulation, "run", run)
+    assert main(["fem", str(path), "--out", str(parts), "--quiet"]) == 130
+    monkeypatch.setattr(Simulation, "run", original)
+    assert (parts / "checkpoint.npz").exists() and not (parts / "summary.json").exists()
+    partial = np.loadtxt(parts / "curve.csv", delimiter=",", skiprows=1)
+    total = json.loads((whole / "summary.json").read_text())["steps"]
+    assert 0 < partial[-1, 0] < total
+    assert main(["fem", str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
+    assert (parts / "curve.csv").read_text() == (whole / "curve.csv").read_text()
+    one, two = (json.loads((folder / "summary.json").read_text()) for folder in (whole, parts))
+    for summary in (one, two):
+        del summary["wall_time_s"], summary["element_updates_per_s"]
+    assert one == two
+    assert sorted(p.name for p in parts.glob("*.vtu")) == sorted(p.name for p in whole.glob("*.vtu"))
+    assert not (parts / "checkpoint.npz").exists()
+
+
+@pytest.mark.parametrize("name", ["uniaxial_extension.toml", "uniaxial_distorted.toml"])
+def test_example_scenarios_return_the_input_constants(tmp_path, main, name):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "fem" / name
+    out = tmp_path / "out"
+    assert main(["fem", str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    material = summary["scenario"]["material"]
+    assert summary["young_modulus"] == pytest.approx(material["young_modulus"], rel=1e-2)
+    assert summary["poisson_ratio"] == pytest.approx(material["poisson_ratio"], rel=1e-2)
+
+
+def test_mesh_file_scenario_runs(tmp_path, main, monkeypatch):
+    import meshio
+
+    from mesolab.fem import box_mesh
+
+    mesh = box_mesh(0.2, 0.05, 0.05, (6, 2, 2), scheme="five")
+    meshio.write(tmp_path / "beam.vtu", meshio.Mesh(mesh.nodes, [("tetra", mesh.tetrahedra)]))
+    text = SCENARIO.format(mesh="", material="", test="", run="")
+    for line in ("length = 0.2\n", "width = 0.05\n", "height = 0.05\n", "divisions = [6, 2, 2]\n"):
+        text = text.replace(line, "")
+    (tmp_path / "file.toml").write_text(text.replace("[mesh]\n", "[mesh]\nfile = 'beam.vtu'\n"))
+    monkeypatch.chdir(tmp_path)                 # mesh.file is relative to the working folder
+    assert main(["fem", "file.toml", "--out", "out", "--quiet"]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["elements"] == len(mesh.tetrahedra)
+    assert summary["young_modulus"] == pytest.approx(30e9, rel=1e-2)
