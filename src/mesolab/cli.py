@@ -35,6 +35,7 @@ examples:
   mesolab run examples/tension_2d.toml --out runs/tension --resume   # after Ctrl-C
   mesolab dic ref.png def1.png def2.png --subset 31 --step 10 --method icgn --out dic
   mesolab silo examples/silo/mass_flow.toml --out silo
+  mesolab dem examples/dem/oedometric.toml --out dem
   mesolab fem examples/fem/uniaxial_extension.toml --out fem
   mesolab bench
 
@@ -53,6 +54,8 @@ _DELEGATED = {
             "digital image correlation: displacement and strain maps from images"),
     "silo": ("mesolab.silo.cli", "add_arguments", "run",
              "cellular automata for granular flow in silos"),
+    "dem": ("mesolab.dem.cli", "add_arguments", "run",
+            "sphere discrete element method (App. B): deposition, oedometric compression"),
     "fem": ("mesolab.fem.cli", "add_arguments", "run",
             "explicit finite elements (App. B): a tetrahedral beam in uniaxial extension"),
     "bench": ("mesolab.lattice.bench", "add_arguments", "run",

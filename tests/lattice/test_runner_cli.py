@@ -252,7 +252,7 @@ def test_help_is_available(capsys):
         main(["--help"])
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
-    for word in ("demo", "run", "dic", "silo", "fem", "bench"):
+    for word in ("demo", "run", "dic", "silo", "dem", "fem", "bench"):
         assert word in text
 
 

@@ -1,0 +1,230 @@
+"""Engines of the sphere DEM loop (App. B.2's simulation loop, Sect. 2.1).
+
+One step applies, in this order: :class:`ForceReset`, :class:`ContactDetection`,
+:class:`ContactLaw` (Eq. 2.2, Coulomb friction, Fig. 2.4 bonds), :class:`Gravity`,
+:class:`WallMotion`, :class:`NewtonIntegrator` (Eq. 2.1, leapfrog, Cundall's local
+damping). :func:`standard_engines` builds that list.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mesolab.core import Engine
+from mesolab.dem import _kernels
+from mesolab.dem.contacts import rebuild_contacts
+from mesolab.dem.state import SphereState
+from mesolab.errors import InputError
+
+
+def _finite(value, name: str, low: float = 0.0, strict: bool = False) -> float:
+    value = float(value)
+    ok = value > low if strict else value >= low
+    if not (ok and math.isfinite(value)):
+        raise InputError(f"{name} must be {'>' if strict else '>='} {low} (got {value})")
+    return value
+
+
+class ForceReset(Engine):
+    """Zero every sphere's force and torque before the step's contributions."""
+
+    def apply(self, state: SphereState, simulation) -> None:
+        state.force.fill(0.0)
+        state.torque.fill(0.0)
+
+
+class ContactDetection(Engine):
+    """Rebuild the candidate contact lists when something moved more than ``margin``.
+
+    Parameters
+    ----------
+    margin : float, m
+        Verlet margin. The lists hold every pair (and sphere-wall pair) whose gap is
+        below ``2 margin``; until no sphere and no wall has moved more than ``margin``
+        since the last rebuild, no gap can have closed by more than ``2 margin``, so no
+        contact is missed. Larger margins rebuild less often but list more pairs; a
+        tenth of the smallest radius is a common choice.
+    """
+
+    def __init__(self, margin: float):
+        self.margin = _finite(margin, "ContactDetection.margin", strict=True)
+
+    def needs_rebuild(self, state: SphereState) -> bool:
+        """True when a sphere or a wall moved more than the margin since the last build."""
+        moved = _kernels.largest_displacement(state.position, state.reference_position)
+        walls = np.abs(state.wall_position - state.reference_wall_position)
+        return not (moved <= self.margin and np.all(walls <= self.margin))
+
+    def apply(self, state: SphereState, simulation) -> None:
+        if self.needs_rebuild(state):
+            rebuild_contacts(state, self.margin)
+
+
+class ContactLaw(Engine):
+    """Linear elastic contacts with Coulomb friction, normal damping and bonds.
+
+    Eq. 2.2: ``F_n = K_n overlap`` (+ the dashpot ``2 zeta sqrt(m_eff K_n) v_n``),
+    ``F_s = -K_s u_s`` with the incremental tangential displacement ``u_s`` kept per
+    contact, limited to ``|F_s| <= F_n tan(phi_c)``. A bonded pair (Donzé-Hentz, Fig.
+    2.4) also holds tension down to ``F_n = -F_n^min`` and shear up to
+    ``max(c + F_n tan(phi_b), 0)``; beyond that envelope the bond breaks for good and the pair is
+    an ordinary frictional contact. Walls act like spheres of infinite mass (no bonds).
+
+    Parameters
+    ----------
+    normal_stiffness, tangential_stiffness : float, N/m
+        K_n > 0 and K_s >= 0.
+    friction_angle : float, degrees
+        Contact friction angle phi_c (0 <= phi_c < 90).
+    damping_ratio : float
+        Normal viscous damping ratio zeta in [0, 1); a head-on collision then has the
+        restitution coefficient ``exp(-zeta pi / sqrt(1 - zeta^2))``.
+    tensile_strength, cohesion : float, N
+        F_n^min and c of the bond criterion (used by bonded pairs only).
+    bond_friction_angle : float, degrees, optional
+        phi_b of the bond envelope (default: ``friction_angle``).
+    """
+
+    def __init__(self, normal_stiffness: float, tangential_stiffness: float,
+                 friction_angle: float = 30.0, damping_ratio: float = 0.0,
+                 tensile_strength: float = 0.0, cohesion: float = 0.0,
+                 bond_friction_angle: float | None = None):
+        self.normal_stiffness = _finite(normal_stiffness, "normal_stiffness", strict=True)
+        self.tangential_stiffness = _finite(tangential_stiffness, "tangential_stiffness")
+        self.friction_angle = _finite(friction_angle, "friction_angle")
+        if self.friction_angle >= 90:
+            raise InputError(f"friction_angle must be < 90 degrees (got {friction_angle})")
+        self.damping_ratio = _finite(damping_ratio, "damping_ratio")
+        if self.damping_ratio >= 1:
+            raise InputError(f"damping_ratio must be < 1 (got {damping_ratio})")
+        self.tensile_strength = _finite(tensile_strength, "tensile_strength")
+        self.cohesion = _finite(cohesion, "cohesion")
+        bond = friction_angle if bond_friction_angle is None else bond_friction_angle
+        self.bond_friction_angle = _finite(bond, "bond_friction_angle")
+        if self.bond_friction_angle >= 90:
+            raise InputError(f"bond_friction_angle must be < 90 degrees (got {bond})")
+
+    def critical_time_step(self, state: SphereState) -> float:
+        """``sqrt(m_min / max(K_n, 3.5 K_s))`` [s].
+
+        A mass ``m`` on a spring ``K`` is stable with central differences for
+        ``dt < 2 sqrt(m / K)``; a sphere among several contacts has higher modes, and
+        ``sqrt(m_min / K_n)`` (half that bound) is the usual DEM estimate. The
+        tangential spring also turns the sphere: translation plus rotation of a solid
+        sphere (I = 2/5 m r^2) see ``3.5 K_s``, which governs when K_s > K_n / 3.5.
+        """
+        free = state.mass[~state.fixed]
+        if free.size == 0:
+            return math.inf
+        stiffness = max(self.normal_stiffness, 3.5 * self.tangential_stiffness)
+        return math.sqrt(float(free.min()) / stiffness)
+
+    def apply(self, state: SphereState, simulation) -> None:
+        friction = math.tan(math.radians(self.friction_angle))
+        dt = simulation.time_step
+        _kernels.pair_forces(
+            state.position, state.velocity, state.angular_velocity, state.radius,
+            state.mass, state.pair, state.shear, state.bonded, self.normal_stiffness,
+            self.tangential_stiffness, friction, math.tan(math.radians(self.bond_friction_angle)),
+            self.damping_ratio, self.tensile_strength, self.cohesion, dt,
+            state.contact_force, state.contact_moment, state.contact_overlap)
+        _kernels.wall_forces(
+            state.position, state.velocity, state.angular_velocity, state.radius,
+            state.mass, state.wall_contact, state.wall_position, state.wall_velocity,
+            state.wall_shear, self.normal_stiffness, self.tangential_stiffness, friction,
+            self.damping_ratio, dt, state.wall_contact_force, state.wall_contact_moment,
+            state.wall_overlap)
+        _kernels.gather_forces(
+            state.radius, state.pair, state.contact_force, state.contact_moment,
+            state.contact_overlap, state.body_offset, state.body_entry, state.wall_offset,
+            state.wall_contact_force, state.wall_contact_moment, state.wall_overlap,
+            state.force, state.torque)
+        _kernels.wall_totals(state.wall_contact, state.wall_contact_force, state.wall_force)
+
+
+class Gravity(Engine):
+    """Adds ``m g`` to every free sphere's force; ``acceleration`` (3,) in m/s^2."""
+
+    def __init__(self, acceleration=(0.0, 0.0, -9.81)):
+        self.acceleration = np.asarray(acceleration, np.float64).reshape(3)
+        if not np.all(np.isfinite(self.acceleration)):
+            raise InputError(f"gravity must be finite (got {self.acceleration})")
+
+    def apply(self, state: SphereState, simulation) -> None:
+        free = ~state.fixed
+        state.force[free] += state.mass[free, None] * self.acceleration
+
+
+class WallMotion(Engine):
+    """Moves the walls with their velocities; an optional servo on some walls.
+
+    The walls' velocities are ``state.wall_velocity`` (prescribed, m/s along each
+    wall's axis). A servo wall instead moves so that its stress approaches
+    ``target_stress`` [Pa]: its outward velocity is ``gain (stress - target)``, limited
+    to ``max_velocity`` [m/s] (a proportional controller as in Fig. B.3's triaxial
+    test). The servo's velocities are kept in :meth:`arrays` for checkpoints.
+    """
+
+    def __init__(self, servo_walls=(), target_stress: float = 0.0, gain: float = 0.0,
+                 max_velocity: float = math.inf):
+        self.servo_walls = tuple(int(w) for w in servo_walls)
+        for wall in self.servo_walls:
+            if not 0 <= wall < 6:
+                raise InputError(f"servo wall must be 0..5 (got {wall})")
+        self.target_stress = float(target_stress)
+        self.gain = _finite(gain, "servo gain")
+        self.max_velocity = float(max_velocity)
+        if not self.max_velocity > 0:
+            raise InputError(f"servo max_velocity must be > 0 m/s (got {max_velocity})")
+        self.velocity = np.zeros(6)
+
+    def apply(self, state: SphereState, simulation) -> None:
+        for wall in self.servo_walls:
+            outward = -1.0 if wall % 2 == 0 else 1.0
+            speed = self.gain * (state.wall_stress(wall) - self.target_stress)
+            speed = min(max(speed, -self.max_velocity), self.max_velocity)
+            self.velocity[wall] = outward * speed
+            state.wall_velocity[wall] = self.velocity[wall]
+        state.wall_position += simulation.time_step * state.wall_velocity
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"velocity": self.velocity.copy()}
+
+    def restore(self, arrays: dict[str, np.ndarray]) -> None:
+        if "velocity" in arrays:
+            self.velocity = np.array(arrays["velocity"], np.float64)
+
+
+class NewtonIntegrator(Engine):
+    """Eq. 2.1 by leapfrog for translation and rotation, Cundall's local damping.
+
+    Parameters
+    ----------
+    local_damping : float
+        Cundall's non-viscous damping coefficient alpha in [0, 1) (0: none): each force
+        and torque component is reduced by ``alpha |F| sign(v)``.
+    """
+
+    def __init__(self, local_damping: float = 0.0):
+        self.local_damping = _finite(local_damping, "local_damping")
+        if self.local_damping >= 1:
+            raise InputError(f"local_damping must be < 1 (got {local_damping})")
+
+    def apply(self, state: SphereState, simulation) -> None:
+        _kernels.leapfrog(state.position, state.velocity, state.angular_velocity,
+                          state.force, state.torque, state.mass, state.inertia, state.fixed,
+                          self.local_damping, simulation.time_step)
+
+
+def standard_engines(law: ContactLaw, margin: float, gravity=(0.0, 0.0, -9.81),
+                     local_damping: float = 0.0, walls: WallMotion | None = None) -> list:
+    """The DEM loop of App. B.2 in order: reset, detect, contact law, gravity, walls,
+    integrate."""
+    engines = [ForceReset(), ContactDetection(margin), law]
+    if gravity is not None and np.any(np.asarray(gravity) != 0):
+        engines.append(Gravity(gravity))
+    engines.append(walls if walls is not None else WallMotion())
+    engines.append(NewtonIntegrator(local_damping))
+    return engines

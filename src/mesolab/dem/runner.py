@@ -1,0 +1,256 @@
+"""Run a validated DEM scenario and write its results (the ``mesolab dem`` outputs).
+
+Outputs in the result folder:
+
+=======================  ====================================================
+``summary.json``         scenario echo, spheres, contacts, steps, time step, wall time,
+                         peak / final stress (oedometric), final height and energy
+``curve.csv``            deposition: ``step,time,kinetic_energy,height,contacts``;
+                         oedometric: ``step,strain,stress,kinetic_energy,contacts``
+                         (the top wall's stress in Pa, strain from its travel)
+``settling.csv``         oedometric only: the settling phase, as a deposition curve
+``curve.png``            the curve above
+``spheres_NNNNNN.vtu``   snapshots (radius, velocity, force magnitude per sphere)
+``checkpoint.npz``       while unfinished: what ``--resume`` continues from
+=======================  ====================================================
+
+The run is deterministic: a resumed run writes the same ``curve.csv`` (every float to
+17 digits) as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mesolab.core import Every, Recorder, Simulation, checkpoint
+from mesolab.dem import output
+from mesolab.dem.contacts import bond_pairs
+from mesolab.dem.engines import ContactLaw, WallMotion, standard_engines
+from mesolab.dem.packing import draw_radii, random_packing
+from mesolab.dem.scenario import Scenario
+from mesolab.dem.state import SphereState
+from mesolab.errors import InputError
+from mesolab.record.files import write_json
+from mesolab.record.plots import plot_curve
+
+RESULT_FILES = ("summary.json", "curve.csv", checkpoint.CHECKPOINT)
+SETTLING_HEADER = ("step", "time", "kinetic_energy", "height", "contacts")
+CURVE_HEADER = ("step", "strain", "stress", "kinetic_energy", "contacts")
+TOP = 5          # the z_max wall
+BOTTOM = 4
+
+
+@dataclass
+class Prepared:
+    """A built run: the simulation and its phase lengths (steps)."""
+
+    simulation: Simulation
+    settle_steps: int
+    compression_steps: int
+    margin: float
+
+    @property
+    def total_steps(self) -> int:
+        return self.settle_steps + self.compression_steps
+
+
+def build_state(scenario: Scenario) -> SphereState:
+    """The specimen of ``[packing]`` and ``[material]``: spheres in the box, at rest."""
+    packing = scenario.packing
+    rng = np.random.default_rng(packing.seed)
+    if packing.radii is not None:
+        radius = np.asarray(packing.radii, np.float64)
+    elif packing.radius is not None:
+        radius = np.full(packing.count, packing.radius)
+    else:
+        radius = draw_radii(packing.count, packing.radius_min, packing.radius_max, rng)
+    box = np.asarray(packing.box, np.float64)
+    position = random_packing(np.zeros(3), box, radius, seed=int(rng.integers(2**62)),
+                              attempts=packing.attempts)
+    return SphereState.from_spheres(position, radius, scenario.material.density,
+                                    box=(np.zeros(3), box))
+
+
+def prepare(scenario: Scenario) -> Prepared:
+    """Build everything the run needs (input errors surface here, before writing)."""
+    state = build_state(scenario)
+    law = ContactLaw(**scenario.material.law_arguments())
+    margin = scenario.run.margin * float(state.radius.min())
+    engines = standard_engines(law, margin, gravity=(0.0, 0.0, -scenario.test.gravity),
+                               local_damping=scenario.run.local_damping, walls=WallMotion())
+    simulation = Simulation(state, engines, time_step=scenario.run.time_step,
+                            safety=scenario.run.safety)
+    critical = simulation.critical_time_step()
+    if simulation.time_step > critical:
+        raise InputError(f"run.time_step {simulation.time_step} s exceeds the critical time "
+                         f"step {critical:.6g} s of the contact law")
+    compression = 0
+    if scenario.test.type == "oedometric_compression":
+        strain_per_step = scenario.test.strain_rate * simulation.time_step
+        compression = int(math.ceil(scenario.test.final_strain / strain_per_step))
+        if compression > 100_000_000:
+            raise InputError(f"test.strain_rate {scenario.test.strain_rate} 1/s needs "
+                             f"{compression} steps to reach final_strain; raise it")
+    return Prepared(simulation, scenario.test.settle_steps, compression, margin)
+
+
+def _settling_row(simulation: Simulation) -> list[float]:
+    state = simulation.state
+    return [simulation.step, simulation.time, state.kinetic_energy(), state.top(),
+            state.active_contacts()]
+
+
+def _curve_row(simulation: Simulation, height0: float) -> list[float]:
+    state = simulation.state
+    height = state.wall_position[TOP] - state.wall_position[BOTTOM]
+    return [simulation.step, (height0 - height) / height0, state.wall_stress(TOP),
+            state.kinetic_energy(), state.active_contacts()]
+
+
+def start_compression(prepared: Prepared, scenario: Scenario) -> tuple[float, int]:
+    """End of settling: bond the packing (cohesive material), put the top wall on the
+    highest sphere and set it moving down at ``strain_rate``. Returns the initial
+    height [m] and the number of bonds."""
+    state = prepared.simulation.state
+    bonds = 0
+    if scenario.material.cohesive:
+        bonds = bond_pairs(state, scenario.material.interaction_range, prepared.margin)
+    state.wall_position[TOP] = state.top()
+    height0 = float(state.wall_position[TOP] - state.wall_position[BOTTOM])
+    state.wall_velocity[TOP] = -scenario.test.strain_rate * height0
+    return height0, bonds
+
+
+def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,
+                 overwrite: bool = False) -> dict:
+    """Prepare (validating everything), check ``out``, run or resume, write results."""
+    out = Path(out)
+    prepared = prepare(scenario)
+    checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
+    simulation = prepared.simulation
+    state = simulation.state
+    total = prepared.total_steps
+    spacing = np.linspace(0, total, scenario.run.snapshots + 2) if scenario.run.snapshots \
+        else np.array([0, total])
+    snapshot_steps = sorted({int(round(s)) for s in spacing})
+    loop = {"phase": "settle", "height0": None, "bonds": 0, "written": [], "wall": 0.0}
+    rows = {"settling": [], "curve": []}
+    oedometric = scenario.test.type == "oedometric_compression"
+
+    def snapshot(sim: Simulation) -> None:
+        if sim.step in snapshot_steps and f"spheres_{sim.step:06d}.vtu" not in loop["written"]:
+            name = f"spheres_{sim.step:06d}.vtu"
+            output.write_snapshot(out / name, sim.state)
+            loop["written"].append(name)
+
+    def record(sim: Simulation) -> None:
+        if loop["phase"] == "settle":
+            rows["settling"].append(_settling_row(sim))
+        else:
+            rows["curve"].append(_curve_row(sim, loop["height0"]))
+
+    def table(name: str) -> np.ndarray:
+        return np.array(rows[name], np.float64).reshape(-1, 5)
+
+    def write_tables() -> None:
+        if oedometric:
+            output.write_rows(out / "settling.csv", SETTLING_HEADER, table("settling"))
+            output.write_rows(out / "curve.csv", CURVE_HEADER, table("curve"))
+        else:
+            output.write_rows(out / "curve.csv", SETTLING_HEADER, table("settling"))
+
+    def save() -> None:
+        arrays = {**{f"sim.{k}": v for k, v in simulation.arrays().items()},
+                  "rows.settling": table("settling"), "rows.curve": table("curve")}
+        checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
+                                      "model": "dem", "loop": loop})
+        write_tables()
+
+    simulation.recorders = [Recorder(Every(scenario.run.record_every), record),
+                            Recorder(Every(1), snapshot)]
+    if resume:
+        arrays, meta = checkpoint.load(out, scenario)
+        if meta.get("model") != "dem":
+            raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not a DEM checkpoint")
+        simulation.restore({k[4:]: v for k, v in arrays.items() if k.startswith("sim.")})
+        rows["settling"] = arrays["rows.settling"].tolist()
+        rows["curve"] = arrays["rows.curve"].tolist()
+        loop.update(meta["loop"])
+    else:
+        snapshot(simulation)
+        rows["settling"].append(_settling_row(simulation))
+    started = time.perf_counter()
+
+    def between(sim: Simulation) -> None:
+        nonlocal started
+        started = checkpoint.save_if_due(guard, loop, started, save)
+
+    with checkpoint.Guard(scenario.run.checkpoint_seconds) as guard:
+        if loop["phase"] == "settle":
+            simulation.run(prepared.settle_steps - simulation.step, progress=progress,
+                           between=between, check_every=scenario.run.record_every)
+            if oedometric:
+                loop["height0"], loop["bonds"] = start_compression(prepared, scenario)
+                rows["curve"].append(_curve_row(simulation, loop["height0"]))
+            loop["phase"] = "compress"
+        simulation.run(total - simulation.step, progress=progress, between=between,
+                       check_every=scenario.run.record_every)
+    loop["wall"] += time.perf_counter() - started
+    if simulation.step % scenario.run.record_every:
+        record(simulation)
+    write_tables()
+    summary = summarise(scenario, prepared, loop, table("curve"), table("settling"))
+    if oedometric:
+        plot_curve(out / "curve.png", table("curve")[:, 1], table("curve")[:, 2],
+                          title=f"oedometric compression, {state.count} spheres",
+                          ylabel="top wall stress [kPa]", scale=1e-3)
+    else:
+        output.plot_deposition(out / "curve.png", table("settling"),
+                               title=f"gravity deposition, {state.count} spheres")
+    write_json(out / "summary.json", summary)
+    checkpoint.remove(out)
+    return summary
+
+
+def summarise(scenario: Scenario, prepared: Prepared, loop: dict, curve: np.ndarray,
+              settling: np.ndarray) -> dict:
+    """The ``summary.json`` content."""
+    simulation = prepared.simulation
+    state = simulation.state
+    footprint = float(np.prod(state.box_extent()[:2]))
+    height = state.top() if loop["height0"] is None else float(
+        state.wall_position[TOP] - state.wall_position[BOTTOM])
+    volume = float(np.sum(4.0 / 3.0 * np.pi * state.radius**3))
+    summary = {
+        "scenario": scenario.model_dump(mode="json"),
+        "test": scenario.test.type,
+        "spheres": state.count,
+        "contacts": state.active_contacts(),
+        "listed_pairs": int(state.pair.shape[0]),
+        "bonds_made": int(loop["bonds"]),
+        "bonds_intact": int(state.bonded.sum()),
+        "steps": simulation.step,
+        "settle_steps": prepared.settle_steps,
+        "time_step": simulation.time_step,
+        "critical_time_step": simulation.critical_time_step(),
+        "simulated_time_s": simulation.time,
+        "wall_time_s": loop["wall"],
+        "final_kinetic_energy": state.kinetic_energy(),
+        "final_height": height,
+        "solid_fraction": volume / (footprint * height) if height > 0 else None,
+        "settled_height": float(settling[-1, 3]) if len(settling) else None,
+        "snapshots": loop["written"],
+    }
+    if len(curve):
+        peak = int(np.argmax(curve[:, 2]))
+        summary.update({"initial_height": loop["height0"],
+                        "peak_stress": float(curve[peak, 2]),
+                        "strain_at_peak": float(curve[peak, 1]),
+                        "final_stress": float(curve[-1, 2]),
+                        "final_strain": float(curve[-1, 1])})
+    return summary

@@ -1,0 +1,170 @@
+"""DEM scenario files: the ``[packing]``, ``[material]``, ``[test]`` and ``[run]`` tables.
+
+Each table maps onto the keyword arguments of the call it configures (SI units, angles
+in degrees): ``[packing]`` onto :func:`mesolab.dem.random_packing`, ``[material]`` onto
+:class:`mesolab.dem.ContactLaw` (plus the density and the bond range), ``[run]`` onto
+the time step, :class:`~mesolab.dem.ContactDetection` and
+:class:`~mesolab.dem.NewtonIntegrator`. Bad values fail at load time with one line that
+names the key.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from mesolab.config import Strict, validate
+from mesolab.errors import InputError
+
+TABLES = ("packing", "material", "test", "run")
+
+
+class PackingTable(Strict):
+    """``[packing]``: a seeded random loose packing in the box ``[0, box]``."""
+
+    box: list[float] = Field(min_length=3, max_length=3)
+    count: int | None = Field(default=None, ge=1, le=10_000_000)
+    radius: float | None = Field(default=None, gt=0)
+    radius_min: float | None = Field(default=None, gt=0)
+    radius_max: float | None = Field(default=None, gt=0)
+    radii: list[float] | None = None
+    seed: int = Field(default=1, ge=0, lt=2**63)
+    attempts: int = Field(default=2000, ge=1)
+
+    @field_validator("box")
+    @classmethod
+    def _box(cls, box):
+        if any(not side > 0 for side in box):
+            raise ValueError("box sides must be > 0 m")
+        return box
+
+    @model_validator(mode="after")
+    def _radii(self):
+        given = [self.radius is not None, self.radius_min is not None or
+                 self.radius_max is not None, self.radii is not None]
+        if sum(given) != 1:
+            raise ValueError("give exactly one of radius, radius_min with radius_max, radii")
+        if self.radii is not None:
+            if not self.radii or any(not r > 0 for r in self.radii):
+                raise ValueError(f"radii must be a non-empty list of values > 0 m (got "
+                                 f"{self.radii})")
+            if self.count is not None and self.count != len(self.radii):
+                raise ValueError(f"count {self.count} differs from len(radii) {len(self.radii)}")
+        else:
+            if self.count is None:
+                raise ValueError("count is required with radius or radius_min/radius_max")
+            if given[1]:
+                if self.radius_min is None or self.radius_max is None:
+                    raise ValueError("give both radius_min and radius_max")
+                if self.radius_min > self.radius_max:
+                    raise ValueError(f"radius_min {self.radius_min} must be <= radius_max "
+                                     f"{self.radius_max}")
+        return self
+
+
+class MaterialTable(Strict):
+    """``[material]``: density and the contact law of Sect. 2.1 (Eq. 2.2, Fig. 2.4)."""
+
+    density: float = Field(gt=0)
+    normal_stiffness: float = Field(gt=0)
+    #: default: half the normal stiffness
+    tangential_stiffness: float | None = Field(default=None, ge=0)
+    friction_angle: float = Field(default=30.0, ge=0, lt=90)
+    damping_ratio: float = Field(default=0.0, ge=0, lt=1)
+    tensile_strength: float = Field(default=0.0, ge=0)
+    cohesion: float = Field(default=0.0, ge=0)
+    bond_friction_angle: float | None = Field(default=None, ge=0, lt=90)
+    interaction_range: float = Field(default=1.0, ge=1, le=2)
+
+    @property
+    def cohesive(self) -> bool:
+        """True when bonds are made before loading (a strength is given)."""
+        return self.tensile_strength > 0 or self.cohesion > 0
+
+    def law_arguments(self) -> dict:
+        """Keyword arguments of :class:`mesolab.dem.ContactLaw`."""
+        tangential = (0.5 * self.normal_stiffness if self.tangential_stiffness is None
+                      else self.tangential_stiffness)
+        return {"normal_stiffness": self.normal_stiffness,
+                "tangential_stiffness": tangential, "friction_angle": self.friction_angle,
+                "damping_ratio": self.damping_ratio, "tensile_strength": self.tensile_strength,
+                "cohesion": self.cohesion, "bond_friction_angle": self.bond_friction_angle}
+
+
+class LoadingTable(Strict):
+    """``[test]``: the test setup.
+
+    ``gravity_deposition``: the spheres settle in the box for ``settle_steps``.
+    ``oedometric_compression``: after settling (bonds made then, if the material is
+    cohesive) the top wall is put on the packing and moves down at ``strain_rate`` until
+    ``final_strain``; the side walls stay put.
+    """
+
+    type: Literal["gravity_deposition", "oedometric_compression"]
+    gravity: float = Field(default=9.81, ge=0)
+    settle_steps: int = Field(default=10_000, ge=0)
+    strain_rate: float | None = Field(default=None, gt=0)
+    final_strain: float | None = Field(default=None, gt=0, lt=1)
+
+    @model_validator(mode="after")
+    def _loading(self):
+        compression = self.type == "oedometric_compression"
+        for key in ("strain_rate", "final_strain"):
+            if compression and getattr(self, key) is None:
+                raise ValueError(f"{key} is required for type 'oedometric_compression'")
+            if not compression and getattr(self, key) is not None:
+                raise ValueError(f"{key} does not apply to type {self.type!r}")
+        return self
+
+
+class RunTable(Strict):
+    """``[run]``: numerics, recording and checkpoints."""
+
+    time_step: float | Literal["auto"] = "auto"
+    #: fraction of the critical time step used with time_step = "auto"
+    safety: float = Field(default=0.3, gt=0, le=1)
+    #: Verlet margin as a fraction of the smallest radius
+    margin: float = Field(default=0.1, gt=0, le=1)
+    local_damping: float = Field(default=0.3, ge=0, lt=1)
+    record_every: int = Field(default=100, ge=1)
+    #: VTU snapshots at evenly spaced steps (plus the first and the last)
+    snapshots: int = Field(default=4, ge=0, le=1000)
+    checkpoint_seconds: float = Field(default=60.0, gt=0)
+
+    @field_validator("time_step")
+    @classmethod
+    def _step(cls, time_step):
+        if time_step != "auto" and not time_step > 0:
+            raise ValueError("must be > 0 s or 'auto'")
+        return time_step
+
+
+class Scenario(Strict):
+    """A whole DEM scenario file."""
+
+    packing: PackingTable
+    material: MaterialTable
+    test: LoadingTable
+    run: RunTable
+
+
+def load(data: dict) -> Scenario:
+    """Validate a parsed scenario table by table; one-line :class:`InputError` if bad."""
+    if not isinstance(data, dict):
+        raise InputError(f"scenario must be a table (got {data!r})")
+    unknown = sorted(set(data) - set(TABLES))
+    if unknown:
+        raise InputError(f"{unknown[0]} is not a known table (expected {', '.join(TABLES)})")
+    for table in ("packing", "material", "test"):
+        if table not in data:
+            raise InputError(f"[{table}] table is required but missing")
+    packing = validate(PackingTable, data["packing"], prefix="packing")
+    material = validate(MaterialTable, data["material"], prefix="material")
+    test = validate(LoadingTable, data["test"], prefix="test")
+    run = validate(RunTable, data.get("run", {}), prefix="run")
+    if material.cohesive and test.type != "oedometric_compression":
+        raise InputError(f"material.tensile_strength/cohesion need test.type = "
+                         f"'oedometric_compression' (bonds are made after settling; got "
+                         f"{test.type!r})")
+    return Scenario(packing=packing, material=material, test=test, run=run)

@@ -1,0 +1,86 @@
+"""Plain-Python reference of the DEM kernels (readable, slow): brute-force pair search
+and the contact law of Sect. 2.1 written per contact with NumPy vectors, summed by
+scattering into the spheres (the fast kernels gather instead)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def pairs_brute_force(position, radius, gap=0.0, factor=1.0):
+    """Every pair i < j closer than factor (r_i + r_j) + gap, sorted."""
+    found = []
+    for i in range(len(radius)):
+        for j in range(i + 1, len(radius)):
+            if np.linalg.norm(position[j] - position[i]) < factor * (radius[i] + radius[j]) + gap:
+                found.append((i, j))
+    return np.array(found, dtype=np.int32).reshape(-1, 2)
+
+
+def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, dt):
+    """One contact: returns (force on the first body, new shear, bonded)."""
+    kn, ks = law["normal_stiffness"], law["tangential_stiffness"]
+    length = np.linalg.norm(shear)
+    shear = shear - np.dot(shear, n) * n
+    if np.linalg.norm(shear) > 0:
+        shear = shear * length / np.linalg.norm(shear)
+    approach = np.dot(relative_velocity, n)
+    shear = shear + (relative_velocity - approach * n) * dt
+    normal = kn * overlap + 2 * law["damping_ratio"] * math.sqrt(effective_mass * kn) * approach
+    tangential = -ks * shear
+    strength = law["cohesion"] + normal * math.tan(math.radians(law["bond_friction_angle"]))
+    if bonded and (-normal > law["tensile_strength"]
+                   or np.linalg.norm(tangential) > max(strength, 0.0)):
+        bonded = False
+    if not bonded:
+        if overlap <= 0:
+            return np.zeros(3), np.zeros(3), False
+        limit = math.tan(math.radians(law["friction_angle"])) * max(normal, 0.0)
+        if np.linalg.norm(tangential) > limit:
+            tangential = tangential * limit / np.linalg.norm(tangential)
+            shear = -tangential / ks
+    return -normal * n + tangential, shear, bonded
+
+
+def forces(state, law, dt):
+    """Sphere forces and torques of one contact-law pass (copies; state untouched)."""
+    count = len(state.radius)
+    force = np.zeros((count, 3))
+    torque = np.zeros((count, 3))
+    shear = state.shear.copy()
+    bonded = state.bonded.copy()
+    x, v, w, r, m = (state.position, state.velocity, state.angular_velocity, state.radius,
+                     state.mass)
+    for p, (i, j) in enumerate(state.pair):
+        branch = x[j] - x[i]
+        distance = np.linalg.norm(branch)
+        overlap = r[i] + r[j] - distance
+        if overlap <= 0 and not bonded[p]:
+            shear[p] = 0
+            continue
+        n = branch / distance
+        arm_i, arm_j = r[i] - overlap / 2, r[j] - overlap / 2
+        relative = v[i] + np.cross(w[i], arm_i * n) - v[j] - np.cross(w[j], -arm_j * n)
+        f, shear[p], bonded[p] = contact(n, relative, overlap, shear[p], bonded[p],
+                                         m[i] * m[j] / (m[i] + m[j]), law, dt)
+        force[i] += f
+        force[j] -= f
+        torque[i] += np.cross(arm_i * n, f)
+        torque[j] += np.cross(-arm_j * n, -f)
+    for q, (i, wall) in enumerate(state.wall_contact):
+        axis, side = divmod(wall, 2)
+        inward = np.eye(3)[axis] * (1.0 if side == 0 else -1.0)
+        gap = np.dot(x[i], inward) - state.wall_position[wall] * inward[axis] - r[i]
+        if gap >= 0:
+            continue
+        n = -inward
+        arm = r[i] + gap / 2
+        relative = v[i] + np.cross(w[i], arm * n) - state.wall_velocity[wall] * np.eye(3)[axis]
+        f, _, _ = contact(n, relative, -gap, state.wall_shear[q], False, m[i],
+                          {**law, "tensile_strength": 0, "cohesion": 0,
+                           "bond_friction_angle": 0}, dt)
+        force[i] += f
+        torque[i] += np.cross(arm * n, f)
+    return force, torque, shear, bonded
