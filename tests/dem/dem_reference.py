@@ -19,8 +19,12 @@ def pairs_brute_force(position, radius, gap=0.0, factor=1.0):
     return np.array(found, dtype=np.int32).reshape(-1, 2)
 
 
-def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, dt):
-    """One contact: returns (force on the first body, new shear, bonded)."""
+def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, dt,
+            bond_overlap=None):
+    """One contact: returns (force on the first body, new shear, bonded).
+
+    ``overlap`` is r_i + r_j - distance; ``bond_overlap`` d0 - distance (the bond's
+    spring, measured from its equilibrium distance d0), used while bonded."""
     kn, ks = law["normal_stiffness"], law["tangential_stiffness"]
     length = np.linalg.norm(shear)
     shear = shear - np.dot(shear, n) * n
@@ -28,12 +32,14 @@ def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, d
         shear = shear * length / np.linalg.norm(shear)
     approach = np.dot(relative_velocity, n)
     shear = shear + (relative_velocity - approach * n) * dt
-    normal = kn * overlap + 2 * law["damping_ratio"] * math.sqrt(effective_mass * kn) * approach
+    dashpot = 2 * law["damping_ratio"] * math.sqrt(effective_mass * kn) * approach
+    normal = kn * (bond_overlap if bonded else overlap) + dashpot
     tangential = -ks * shear
     strength = law["cohesion"] + normal * math.tan(math.radians(law["bond_friction_angle"]))
     if bonded and (-normal > law["tensile_strength"]
                    or np.linalg.norm(tangential) > max(strength, 0.0)):
         bonded = False
+        normal = kn * overlap + dashpot            # broken: a plain contact
     if not bonded:
         if overlap <= 0:
             return np.zeros(3), np.zeros(3), False
@@ -45,12 +51,15 @@ def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, d
 
 
 def forces(state, law, dt):
-    """Sphere forces and torques of one contact-law pass (copies; state untouched)."""
+    """Sphere forces and torques of one contact-law pass (copies; state untouched).
+
+    Returns (force, torque, shear, bonded, rest_distance)."""
     count = len(state.radius)
     force = np.zeros((count, 3))
     torque = np.zeros((count, 3))
     shear = state.shear.copy()
     bonded = state.bonded.copy()
+    rest = state.rest_distance.copy()
     x, v, w, r, m = (state.position, state.velocity, state.angular_velocity, state.radius,
                      state.mass)
     for p, (i, j) in enumerate(state.pair):
@@ -63,8 +72,12 @@ def forces(state, law, dt):
         n = branch / distance
         arm_i, arm_j = r[i] - overlap / 2, r[j] - overlap / 2
         relative = v[i] + np.cross(w[i], arm_i * n) - v[j] - np.cross(w[j], -arm_j * n)
+        was_bonded = bonded[p]
         f, shear[p], bonded[p] = contact(n, relative, overlap, shear[p], bonded[p],
-                                         m[i] * m[j] / (m[i] + m[j]), law, dt)
+                                         m[i] * m[j] / (m[i] + m[j]), law, dt,
+                                         bond_overlap=rest[p] - distance)
+        if was_bonded and not bonded[p]:
+            rest[p] = r[i] + r[j]
         force[i] += f
         force[j] -= f
         torque[i] += np.cross(arm_i * n, f)
@@ -83,4 +96,4 @@ def forces(state, law, dt):
                            "bond_friction_angle": 0}, dt)
         force[i] += f
         torque[i] += np.cross(arm * n, f)
-    return force, torque, shear, bonded
+    return force, torque, shear, bonded, rest

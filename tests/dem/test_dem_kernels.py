@@ -35,6 +35,11 @@ def cluster(seed=3, count=50):
     rebuild_contacts(state, margin=0.0001)
     state.shear = rng.normal(0, 2e-6, state.shear.shape)
     state.bonded = rng.random(state.bonded.shape) < 0.3
+    branch = state.position[state.pair[:, 1]] - state.position[state.pair[:, 0]]
+    distance = np.linalg.norm(branch, axis=1)
+    # bonds made at other distances: some now compressed, some stretched
+    state.rest_distance[state.bonded] = distance[state.bonded] * rng.uniform(
+        0.97, 1.03, int(state.bonded.sum()))
     state.wall_shear = rng.normal(0, 2e-6, state.wall_shear.shape)
     return state
 
@@ -59,8 +64,8 @@ def test_cell_list_handles_a_spread_out_cloud():
 
 def test_contact_law_matches_reference():
     state = cluster()
-    reference_force, reference_torque, reference_shear, reference_bonded = forces(
-        state, LAW, 1e-6)
+    reference_force, reference_torque, reference_shear, reference_bonded, reference_rest = \
+        forces(state, LAW, 1e-6)
     law = ContactLaw(**LAW)
     law.apply(state, SimpleNamespace(time_step=1e-6))
     assert np.abs(reference_force).max() > 0.1 and (~reference_bonded).sum() > 0
@@ -71,6 +76,8 @@ def test_contact_law_matches_reference():
                                atol=1e-12 * np.abs(reference_torque).max())
     np.testing.assert_allclose(state.shear, reference_shear, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(state.bonded, reference_bonded)
+    assert (state.bonded != cluster().bonded).any()            # some bonds broke
+    np.testing.assert_array_equal(state.rest_distance, reference_rest)
 
 
 def test_body_csr_lists_each_body_its_pairs_in_order():
@@ -83,20 +90,23 @@ def test_body_csr_lists_each_body_its_pairs_in_order():
 
 def test_rebuild_carries_tangential_history_of_surviving_pairs():
     state = cluster()
-    before = {tuple(p): (s.copy(), b) for p, s, b in zip(state.pair, state.shear,
-                                                           state.bonded, strict=True)}
+    state.rest_distance = state.rest_distance + np.arange(len(state.pair)) * 1e-9
+    before = {tuple(p): (s.copy(), b, d) for p, s, b, d in zip(
+        state.pair, state.shear, state.bonded, state.rest_distance, strict=True)}
     state.position[:5] += 0.0003                 # some pairs vanish, some appear
     rebuild_contacts(state, margin=0.0001)
     carried = 0
-    for p, s, b in zip(state.pair, state.shear, state.bonded, strict=True):
+    for p, s, b, d in zip(state.pair, state.shear, state.bonded, state.rest_distance,
+                          strict=True):
         if tuple(p) in before:
             np.testing.assert_array_equal(s, before[tuple(p)][0])
-            assert b == before[tuple(p)][1]
+            assert b == before[tuple(p)][1] and d == before[tuple(p)][2]
             carried += 1
         else:
             assert not s.any() and not b
+            assert d == state.radius[p[0]] + state.radius[p[1]]     # a plain contact
     assert carried > 10
-    bonded_before = {p for p, (_, b) in before.items() if b}
+    bonded_before = {p for p, (_, b, _) in before.items() if b}
     assert bonded_before <= {tuple(p) for p in state.pair}      # intact bonds stay listed
 
 
@@ -116,3 +126,17 @@ def test_random_packing_is_inside_the_box_without_overlaps_and_seeded():
     assert len(pairs_brute_force(position, radius)) == 0
     np.testing.assert_array_equal(position, random_packing(np.zeros(3), upper, radius, seed=4))
     assert not np.array_equal(position, random_packing(np.zeros(3), upper, radius, seed=5))
+
+
+def test_pair_distances_and_wall_touching_match_numpy():
+    state = cluster()
+    distance = kernels.pair_distances(state.position, state.pair)
+    branch = state.position[state.pair[:, 1]] - state.position[state.pair[:, 0]]
+    np.testing.assert_allclose(distance, np.linalg.norm(branch, axis=1), rtol=1e-15)
+    ContactLaw(**LAW).apply(state, SimpleNamespace(time_step=1e-6))
+    count = np.zeros(6, np.int64)
+    kernels.wall_touching(state.wall_contact, state.wall_overlap, count)
+    touching = state.wall_overlap > 0
+    expected = np.bincount(state.wall_contact[touching, 1], minlength=6)
+    assert expected.sum() > 3 and (~touching).any()
+    np.testing.assert_array_equal(count, expected)

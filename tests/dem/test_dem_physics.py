@@ -190,6 +190,61 @@ def test_bond_holds_tension_below_strength_breaks_above_and_never_rebonds():
             assert state.contact_force[0, 0] == 0.0                     # no tension now
 
 
+def test_packing_bonded_across_gaps_is_at_rest():
+    """Donzé-Hentz: a bond's equilibrium distance is the distance at bonding, so a
+    packing bonded with interaction range 1.2 (pairs across gaps and overlapping pairs)
+    carries no force and stays put."""
+    rng = np.random.default_rng(7)
+    radius = rng.uniform(0.0008, 0.0012, 60)
+    position = rng.uniform(0.0, 0.007, (60, 3))
+    state = SphereState.from_spheres(position, radius, DENSITY)
+    made = bond_pairs(state, interaction_range=1.2, margin=1e-5)
+    distance = np.linalg.norm(state.position[state.pair[:, 1]] - state.position[state.pair[:, 0]],
+                              axis=1)
+    touching = distance < radius[state.pair[:, 0]] + radius[state.pair[:, 1]]
+    assert made > 60 and (state.bonded & ~touching).sum() > 10 and touching.sum() > 10
+    law = ContactLaw(STIFFNESS, 0.5 * STIFFNESS, tensile_strength=1.0, cohesion=1.0,
+                     damping_ratio=0.1)
+    sim = simulation(state, law, margin=1e-5)
+    sim.run(500)
+    assert not np.any(state.contact_force) and not np.any(state.force)
+    np.testing.assert_array_equal(state.position, position)
+    assert state.bonded.sum() == made and state.kinetic_energy() == 0.0
+
+
+def test_bond_across_a_gap_holds_tension_from_its_rest_distance():
+    """A pair bonded 0.1 r apart pulls back with K_n (distance - d0), d0 = 2.1 r, until
+    F_n^min; broken, it is a plain contact: no force until the spheres overlap."""
+    strength, d0 = 0.05, 2.1 * RADIUS
+    state = SphereState.from_spheres([[0, 0, 0], [d0, 0, 0]], RADIUS, DENSITY, fixed=True)
+    law = ContactLaw(STIFFNESS, 0.5 * STIFFNESS, tensile_strength=strength)
+    assert bond_pairs(state, interaction_range=1.2, margin=1e-6) == 1
+    assert state.rest_distance[0] == d0
+    sim = simulation(state, law, time_step=1e-6, margin=1e-6)
+    state.velocity[:] = [[-5e-4, 0, 0], [5e-4, 0, 0]]                # pull apart
+    stretch, tension = [], []
+    while state.bonded[0] and len(stretch) < 10_000:
+        sim.advance()
+        stretch.append(2 * RADIUS - state.contact_overlap[0] - d0)   # distance - d0
+        tension.append(state.contact_force[0, 0])
+    stretch, tension = np.array(stretch), np.array(tension)
+    assert not state.bonded[0] and tension[-1] == 0.0
+    np.testing.assert_allclose(tension[:-1], STIFFNESS * stretch[:-1], rtol=1e-9)
+    assert strength - STIFFNESS * 1e-9 * 2 < tension[:-1].max() <= strength
+    assert state.rest_distance[0] == 2 * RADIUS                      # plain contact now
+    state.velocity[:] = [[5e-3, 0, 0], [-5e-3, 0, 0]]                # push together
+    pressed = [(-1.0, 0.0)]
+    while pressed[-1][0] < 2e-6 and len(pressed) < 20_000:
+        sim.advance()
+        listed = len(state.pair) > 0                  # far apart: not even a candidate
+        pressed.append((state.contact_overlap[0] if listed else -1.0,
+                        state.contact_force[0, 0] if listed else 0.0))
+    overlap, force = np.array(pressed).T
+    assert overlap.max() > 0 and np.all(force[overlap <= 0] == 0.0)  # the gap: no force
+    np.testing.assert_allclose(force[overlap > 0], -STIFFNESS * overlap[overlap > 0],
+                               rtol=1e-9)
+
+
 def test_bond_breaks_in_shear_at_its_cohesion():
     cohesion = 0.02
     state, sim = _bonded_pair(tensile_strength=1.0, cohesion=cohesion)

@@ -32,7 +32,7 @@ def digest(threads):
     sim.run(1500)
     made = bond_pairs(state, 1.05, 1e-4)
     state.wall_position[5] = state.top()
-    state.wall_velocity[5] = -0.1
+    state.wall_velocity[5] = -0.5
     sim.run(300)
     h = hashlib.sha256()
     for name, value in sorted(state.arrays().items()):

@@ -3,10 +3,10 @@
 * :class:`SphereState`: spheres, contact list with tangential history and bonds, box
   walls (arrays only);
 * engines (:mod:`mesolab.dem.engines`): :class:`ForceReset`, :class:`ContactDetection`,
-  :class:`ContactLaw`, :class:`Gravity`, :class:`WallMotion`, :class:`NewtonIntegrator`;
+  :class:`ContactLaw`, :class:`Gravity`, :class:`WallMotion`, :class:`StressController`, :class:`NewtonIntegrator`;
 * :func:`find_pairs`, :func:`bond_pairs`, :func:`rebuild_contacts` (contact lists);
 * :func:`random_packing`: seeded loose packings;
-* :mod:`mesolab.dem.runner`: gravity deposition and oedometric compression, run with
+* :mod:`mesolab.dem.runner`: gravity deposition, oedometric and triaxial compression, run with
   ``mesolab dem SCENARIO.toml`` (:mod:`mesolab.dem.cli`).
 """
 
@@ -17,6 +17,7 @@ from mesolab.dem.engines import (
     ForceReset,
     Gravity,
     NewtonIntegrator,
+    StressController,
     WallMotion,
     standard_engines,
 )
@@ -24,6 +25,6 @@ from mesolab.dem.packing import draw_radii, random_packing
 from mesolab.dem.state import WALL_NAMES, SphereState
 
 __all__ = ["WALL_NAMES", "ContactDetection", "ContactLaw", "ForceReset", "Gravity",
-           "NewtonIntegrator", "SphereState", "WallMotion", "bond_pairs", "draw_radii",
+           "NewtonIntegrator", "SphereState", "StressController", "WallMotion", "bond_pairs", "draw_radii",
            "find_pairs", "find_wall_contacts", "random_packing", "rebuild_contacts",
            "standard_engines"]

@@ -211,6 +211,21 @@ def sorted_offsets(owner, count):
     return offset
 
 
+@numba.njit(cache=True, parallel=True)
+def pair_distances(position, pair):
+    """Centre distance of every pair [m], (m,), computed as :func:`pair_forces` does
+    (same operations, same rounding: a bond's rest distance is its distance exactly)."""
+    distance = np.empty(pair.shape[0])
+    for p in prange(pair.shape[0]):
+        i = pair[p, 0]
+        j = pair[p, 1]
+        b0 = position[j, 0] - position[i, 0]
+        b1 = position[j, 1] - position[i, 1]
+        b2 = position[j, 2] - position[i, 2]
+        distance[p] = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+    return distance
+
+
 @numba.njit(cache=True)
 def largest_displacement(position, reference):
     """Largest distance a sphere moved since ``reference`` [m] (NaN reference: inf)."""
@@ -229,11 +244,16 @@ def largest_displacement(position, reference):
 
 
 @numba.njit(cache=True, inline="always")
-def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, p, bonded, effective_mass,
-                 normal_stiffness, tangential_stiffness, friction, bond_friction,
-                 damping_ratio, tensile_strength, cohesion, time_step, force, moment):
+def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear, p, bonded,
+                 effective_mass, normal_stiffness, tangential_stiffness, friction,
+                 bond_friction, damping_ratio, tensile_strength, cohesion, time_step, force,
+                 moment):
     """The contact law for one contact; writes ``force[p]``, ``moment[p]`` (= n x F_s)
-    and the updated tangential displacement ``shear[p]``; returns the bond state."""
+    and the updated tangential displacement ``shear[p]``; returns the bond state.
+
+    ``overlap`` is ``r_i + r_j - distance`` (a plain contact pushes only while it is
+    > 0); ``bond_overlap`` is ``d0 - distance`` with the bond's equilibrium distance d0
+    (Donzé-Hentz: the distance at bonding), used while the pair is bonded."""
     # the tangential displacement stays in the current tangent plane: project it and
     # keep its length (the contact plane turned with the spheres)
     u0, u1, u2 = shear[p, 0], shear[p, 1], shear[p, 2]
@@ -252,7 +272,8 @@ def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, p, bonded, effective
     u1 += (vc1 - approach * n1) * time_step
     u2 += (vc2 - approach * n2) * time_step
     dashpot = 2.0 * damping_ratio * math.sqrt(effective_mass * normal_stiffness)
-    normal = normal_stiffness * overlap + dashpot * approach   # > 0: compression
+    elastic = bond_overlap if bonded else overlap
+    normal = normal_stiffness * elastic + dashpot * approach   # > 0: compression
     s0 = -tangential_stiffness * u0
     s1 = -tangential_stiffness * u1
     s2 = -tangential_stiffness * u2
@@ -263,6 +284,8 @@ def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, p, bonded, effective
         if -normal > tensile_strength or \
                 magnitude > max(cohesion + normal * bond_friction, 0.0):
             bonded = False
+            # broken: a plain contact from now on, its spring measured from touching
+            normal = normal_stiffness * overlap + dashpot * approach
     if not bonded:
         if overlap <= 0.0:            # not touching (or a bond just broke open): no force
             for axis in range(3):
@@ -294,7 +317,7 @@ def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, p, bonded, effective
 
 @numba.njit(cache=True, parallel=True)
 def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear, bonded,
-                normal_stiffness, tangential_stiffness, friction, bond_friction,
+                rest_distance, normal_stiffness, tangential_stiffness, friction, bond_friction,
                 damping_ratio, tensile_strength, cohesion, time_step,
                 contact_force, contact_moment, contact_overlap):
     """Force of every sphere pair into its own slot (Eq. 2.2, Fig. 2.4).
@@ -311,6 +334,10 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
         Tangential displacement history, updated in place.
     bonded : (m,) bool
         Cohesive bonds, updated in place (a broken bond is never restored).
+    rest_distance : (m,) float64, m
+        Equilibrium distance d0 of each pair's bond (the distance at bonding); a bonded
+        pair's normal force is ``K_n (d0 - distance)``. Set to ``r_i + r_j`` in place
+        when the bond breaks.
     normal_stiffness, tangential_stiffness : float, N/m
     friction, bond_friction : float
         ``tan(phi_c)`` of contacts and ``tan(phi_b)`` of bonds.
@@ -351,10 +378,14 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
         vc1 = velocity[i, 1] - velocity[j, 1] + w2 * n0 - w0 * n2
         vc2 = velocity[i, 2] - velocity[j, 2] + w0 * n1 - w1 * n0
         effective_mass = mass[i] * mass[j] / (mass[i] + mass[j])
-        bonded[p] = _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, p, bonded[p],
+        was_bonded = bonded[p]
+        bonded[p] = _interaction(n0, n1, n2, vc0, vc1, vc2, overlap,
+                                 rest_distance[p] - distance, shear, p, was_bonded,
                                  effective_mass, normal_stiffness, tangential_stiffness,
                                  friction, bond_friction, damping_ratio, tensile_strength,
                                  cohesion, time_step, contact_force, contact_moment)
+        if was_bonded and not bonded[p]:
+            rest_distance[p] = radius[i] + radius[j]
 
 
 @numba.njit(cache=True, parallel=True)
@@ -399,7 +430,7 @@ def wall_forces(position, velocity, angular_velocity, radius, mass, wall_contact
             vc1 -= wall_velocity[w]
         else:
             vc2 -= wall_velocity[w]
-        _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, shear, q, False, mass[i],
+        _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, overlap, shear, q, False, mass[i],
                      normal_stiffness, tangential_stiffness, friction, no_bond,
                      damping_ratio, no_bond, no_bond, time_step, contact_force,
                      contact_moment)
@@ -459,6 +490,17 @@ def wall_totals(wall_contact, wall_force_on_sphere, total):
         w = wall_contact[q, 1]
         outward = -1.0 if w % 2 == 0 else 1.0
         total[w] -= outward * wall_force_on_sphere[q, w // 2]
+
+
+@numba.njit(cache=True)
+def wall_touching(wall_contact, wall_overlap, count):
+    """Touching sphere contacts of each wall (overlap > 0); ``count`` (6,) int64 is
+    overwritten (serial, a few hundred contacts)."""
+    for w in range(6):
+        count[w] = 0
+    for q in range(wall_contact.shape[0]):
+        if wall_overlap[q] > 0.0:
+            count[wall_contact[q, 1]] += 1
 
 
 # -- Newton's law (Eq. 2.1): leapfrog with Cundall's non-viscous local damping --------

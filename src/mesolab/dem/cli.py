@@ -1,5 +1,6 @@
 """``mesolab dem SCENARIO.toml [--out DIR] [--resume | --overwrite]``: run a sphere DEM
-scenario (gravity deposition, oedometric compression; thesis Sect. 2.1, App. B.2).
+scenario (gravity deposition, oedometric and triaxial compression; thesis Sect. 2.1,
+App. B.2, Fig. B.3).
 
 The top-level CLI adds ``--quiet`` and ``--threads``. The scenario is validated and the
 packing built before anything is written, so bad input (exit status 2) never touches an
@@ -45,6 +46,9 @@ def run(args: argparse.Namespace) -> int:
     if not quiet:
         extra = (f", final stress {summary['final_stress']:.4g} Pa"
                  if "final_stress" in summary else "")
+        if "peak_deviator_stress" in summary:
+            extra = (f", peak deviator {summary['peak_deviator_stress']:.4g} Pa "
+                     f"(friction angle {summary['peak_friction_angle']:.3g} deg)")
         print(f"mesolab dem: {summary['test']} of {summary['spheres']} spheres, "
               f"{summary['steps']} steps, {summary['contacts']} contacts{extra}; "
               f"results in {out}/")

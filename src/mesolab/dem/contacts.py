@@ -85,10 +85,15 @@ def rebuild_contacts(state: SphereState, margin: float) -> None:
     Pairs with a gap below ``2 margin`` and wall contacts with a gap below ``2 margin``
     are listed, so no contact can be missed until a sphere or a wall has moved more than
     ``margin``. Intact bonds stay listed at any distance (they break by force only).
-    Pairs present before keep their tangential displacement and bond flag.
+    Pairs present before keep their tangential displacement, bond flag and rest
+    distance; new pairs get ``r_i + r_j`` (a plain contact).
     """
+    if state.rest_distance.shape != (state.pair.shape[0],):
+        raise InputError(f"state.rest_distance must have shape ({state.pair.shape[0]},) "
+                         f"(got {state.rest_distance.shape})")
     count = state.count
     old_pair, old_shear, old_bonded = state.pair, state.shear, state.bonded
+    old_rest = state.rest_distance
     pair = find_pairs(state.position, state.radius, gap=2.0 * margin)
     if old_bonded.any():
         # a stretched bond may reach beyond the search: keep it (union of sorted lists)
@@ -100,6 +105,8 @@ def rebuild_contacts(state: SphereState, margin: float) -> None:
     state.shear[kept] = old_shear[index[kept]]
     state.bonded = np.zeros(pair.shape[0], bool)
     state.bonded[kept] = old_bonded[index[kept]]
+    state.rest_distance = state.radius[pair[:, 0]] + state.radius[pair[:, 1]]
+    state.rest_distance[kept] = old_rest[index[kept]]
     state.pair = pair
     state.contact_force = np.zeros((pair.shape[0], 3))
     state.contact_moment = np.zeros((pair.shape[0], 3))
@@ -125,8 +132,11 @@ def bond_pairs(state: SphereState, interaction_range: float = 1.0, margin: float
     """Bond every pair closer than ``interaction_range (r_i + r_j)`` (Donzé-Hentz).
 
     The bonds join the contact list (rebuilt with ``margin``); returns how many pairs
-    are bonded. Bonded pairs sustain tension up to F_n^min (Fig. 2.4). The bond's force
-    is still ``K_n (r_i + r_j - distance)``: a pair bonded across a gap starts in tension.
+    are bonded. Bonded pairs sustain tension up to F_n^min (Fig. 2.4). As in Donzé and
+    Hentz's model (and YADE's CpmMat) a bond's equilibrium distance d0 is the centre
+    distance at bonding, its normal force ``K_n (d0 - distance)``: a freshly bonded
+    packing carries no bond force, whether the pair overlapped or spanned a gap. A pair
+    already bonded keeps its d0.
     """
     if not interaction_range >= 1:
         raise InputError(f"interaction_range must be >= 1 (got {interaction_range})")
@@ -138,6 +148,15 @@ def bond_pairs(state: SphereState, interaction_range: float = 1.0, margin: float
     shear[index >= 0] = state.shear[index[index >= 0]]
     bonded = np.zeros(merged.shape[0], bool)
     bonded[_kernels.match_keys(_keys(merged, count), _keys(bonds, count))] = True
+    rest = _kernels.pair_distances(state.position, merged)    # d0: the distance now
+    old = index >= 0
+    already = np.zeros(merged.shape[0], bool)
+    already[old] = state.bonded[index[old]]
+    rest[already] = state.rest_distance[index[already]]      # an existing bond keeps d0
+    bonded |= already
+    plain = ~bonded
+    rest[plain] = state.radius[merged[plain, 0]] + state.radius[merged[plain, 1]]
     state.pair, state.shear, state.bonded = merged, shear, bonded
+    state.rest_distance = rest
     rebuild_contacts(state, margin)
     return int(state.bonded.sum())

@@ -68,9 +68,11 @@ class ContactLaw(Engine):
     Eq. 2.2: ``F_n = K_n overlap`` (+ the dashpot ``2 zeta sqrt(m_eff K_n) v_n``),
     ``F_s = -K_s u_s`` with the incremental tangential displacement ``u_s`` kept per
     contact, limited to ``|F_s| <= F_n tan(phi_c)``. A bonded pair (Donzé-Hentz, Fig.
-    2.4) also holds tension down to ``F_n = -F_n^min`` and shear up to
-    ``max(c + F_n tan(phi_b), 0)``; beyond that envelope the bond breaks for good and the pair is
-    an ordinary frictional contact. Walls act like spheres of infinite mass (no bonds).
+    2.4) has ``F_n = K_n (d0 - distance)`` with its equilibrium distance d0 (the distance
+    at bonding, ``state.rest_distance``), holds tension down to ``F_n = -F_n^min`` and
+    shear up to ``max(c + F_n tan(phi_b), 0)``; beyond that envelope the bond breaks for
+    good and the pair is an ordinary frictional contact (force only while
+    ``r_i + r_j - distance > 0``). Walls act like spheres of infinite mass (no bonds).
 
     Parameters
     ----------
@@ -126,7 +128,8 @@ class ContactLaw(Engine):
         dt = simulation.time_step
         _kernels.pair_forces(
             state.position, state.velocity, state.angular_velocity, state.radius,
-            state.mass, state.pair, state.shear, state.bonded, self.normal_stiffness,
+            state.mass, state.pair, state.shear, state.bonded, state.rest_distance,
+            self.normal_stiffness,
             self.tangential_stiffness, friction, math.tan(math.radians(self.bond_friction_angle)),
             self.damping_ratio, self.tensile_strength, self.cohesion, dt,
             state.contact_force, state.contact_moment, state.contact_overlap)
@@ -195,6 +198,85 @@ class WallMotion(Engine):
     def restore(self, arrays: dict[str, np.ndarray]) -> None:
         if "velocity" in arrays:
             self.velocity = np.array(arrays["velocity"], np.float64)
+
+
+class StressController(Engine):
+    """Walls that hold a target stress, YADE's triaxial stress controller (Fig. B.3).
+
+    Each servo wall moves, per step, by ``fraction (F - sigma A) / k`` outwards, where
+    ``F`` is the spheres' force on it [N], ``sigma A`` the target stress times the face
+    it bounds, and ``k = K_n * (touching contacts, at least 1)`` the stiffness the wall
+    feels: the error would shrink by ``fraction`` per step on a rigid packing (a
+    fraction well below 1 leaves the spheres time to follow). The speed is limited to
+    ``max_velocity``. The other walls move with their prescribed ``state.wall_velocity``.
+    Which walls are servoed and their targets can change between phases (``servo``,
+    ``target``, kept in checkpoints with the last velocities).
+
+    Parameters
+    ----------
+    normal_stiffness : float, N/m
+        K_n of the contact law.
+    fraction : float
+        Share of the stress error removed per step, in (0, 1].
+    max_velocity : float, m/s
+        Largest servo speed (> 0).
+    """
+
+    def __init__(self, normal_stiffness: float, fraction: float = 0.05,
+                 max_velocity: float = math.inf):
+        self.normal_stiffness = _finite(normal_stiffness, "normal_stiffness", strict=True)
+        self.fraction = _finite(fraction, "servo fraction", strict=True)
+        if self.fraction > 1:
+            raise InputError(f"servo fraction must be <= 1 (got {fraction})")
+        self.max_velocity = float(max_velocity)
+        if not self.max_velocity > 0:
+            raise InputError(f"servo max_velocity must be > 0 m/s (got {max_velocity})")
+        self.servo = np.zeros(6, bool)
+        self.target = np.zeros(6)
+        self._touching = np.zeros(6, np.int64)
+
+    def hold(self, walls, stress: float) -> None:
+        """Servo ``walls`` (numbers 0..5) to ``stress`` [Pa] from now on."""
+        for wall in walls:
+            if not 0 <= int(wall) < 6:
+                raise InputError(f"servo wall must be 0..5 (got {wall})")
+            self.servo[int(wall)] = True
+            self.target[int(wall)] = float(stress)
+
+    def release(self, walls) -> None:
+        """Stop servoing ``walls``; they keep moving with ``state.wall_velocity``."""
+        for wall in walls:
+            self.servo[int(wall)] = False
+
+    def errors(self, state: SphereState) -> np.ndarray:
+        """Relative stress error ``|sigma - target| / target`` of each servo wall, (6,)
+        (0 for the others)."""
+        error = np.zeros(6)
+        for wall in np.flatnonzero(self.servo):
+            error[wall] = abs(state.wall_stress(wall) - self.target[wall]) / \
+                max(abs(self.target[wall]), 1e-300)
+        return error
+
+    def apply(self, state: SphereState, simulation) -> None:
+        dt = simulation.time_step
+        _kernels.wall_touching(state.wall_contact, state.wall_overlap, self._touching)
+        extent = state.box_extent()
+        for wall in np.flatnonzero(self.servo):
+            area = float(np.prod(np.delete(extent, wall // 2)))
+            stiffness = self.normal_stiffness * max(int(self._touching[wall]), 1)
+            error = float(state.wall_force[wall]) - self.target[wall] * area
+            speed = self.fraction * error / (stiffness * dt)
+            speed = min(max(speed, -self.max_velocity), self.max_velocity)
+            state.wall_velocity[wall] = (-1.0 if wall % 2 == 0 else 1.0) * speed
+        state.wall_position += dt * state.wall_velocity
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"servo": self.servo.copy(), "target": self.target.copy()}
+
+    def restore(self, arrays: dict[str, np.ndarray]) -> None:
+        if "servo" in arrays:
+            self.servo = np.array(arrays["servo"], bool)
+            self.target = np.array(arrays["target"], np.float64)
 
 
 class NewtonIntegrator(Engine):

@@ -7,8 +7,13 @@ Outputs in the result folder:
                          peak / final stress (oedometric), final height and energy
 ``curve.csv``            deposition: ``step,time,kinetic_energy,height,contacts``;
                          oedometric: ``step,strain,stress,kinetic_energy,contacts``
-                         (the top wall's stress in Pa, strain from its travel)
-``settling.csv``         oedometric only: the settling phase, as a deposition curve
+                         (the top wall's stress in Pa, strain from its travel);
+                         triaxial: ``step,axial_strain,deviator_stress,
+                         volumetric_strain,lateral_stress,kinetic_energy,contacts``
+                         (Pa; :mod:`mesolab.dem.triaxial`)
+``settling.csv``         oedometric, triaxial: the settling phase (deposition curve)
+``consolidation.csv``    triaxial: ``step,lateral_stress,axial_stress,largest_error,
+                         kinetic_energy,contacts`` of the isotropic consolidation
 ``curve.png``            the curve above
 ``spheres_NNNNNN.vtu``   snapshots (radius, velocity, force magnitude per sphere)
 ``checkpoint.npz``       while unfinished: what ``--resume`` continues from
@@ -28,9 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.core import Every, Recorder, Simulation, checkpoint
-from mesolab.dem import output
+from mesolab.dem import output, triaxial
 from mesolab.dem.contacts import bond_pairs
-from mesolab.dem.engines import ContactLaw, WallMotion, standard_engines
+from mesolab.dem.engines import ContactLaw, StressController, WallMotion, standard_engines
 from mesolab.dem.packing import draw_radii, random_packing
 from mesolab.dem.scenario import Scenario
 from mesolab.dem.state import SphereState
@@ -53,6 +58,8 @@ class Prepared:
     settle_steps: int
     compression_steps: int
     margin: float
+    law: ContactLaw
+    controller: StressController | None = None
 
     @property
     def total_steps(self) -> int:
@@ -81,8 +88,17 @@ def prepare(scenario: Scenario) -> Prepared:
     state = build_state(scenario)
     law = ContactLaw(**scenario.material.law_arguments())
     margin = scenario.run.margin * float(state.radius.min())
-    engines = standard_engines(law, margin, gravity=(0.0, 0.0, -scenario.test.gravity),
-                               local_damping=scenario.run.local_damping, walls=WallMotion())
+    test = scenario.test
+    controller = None
+    walls = WallMotion()
+    if test.type == "triaxial":
+        height = float(state.box_extent()[2])
+        speed = (test.servo_max_velocity if test.servo_max_velocity is not None
+                 else 10.0 * test.strain_rate * height)
+        controller = walls = StressController(law.normal_stiffness, test.servo_fraction,
+                                              speed)
+    engines = standard_engines(law, margin, gravity=(0.0, 0.0, -test.gravity),
+                               local_damping=scenario.run.local_damping, walls=walls)
     simulation = Simulation(state, engines, time_step=scenario.run.time_step,
                             safety=scenario.run.safety)
     critical = simulation.critical_time_step()
@@ -90,13 +106,14 @@ def prepare(scenario: Scenario) -> Prepared:
         raise InputError(f"run.time_step {simulation.time_step} s exceeds the critical time "
                          f"step {critical:.6g} s of the contact law")
     compression = 0
-    if scenario.test.type == "oedometric_compression":
+    if scenario.test.type != "gravity_deposition":
         strain_per_step = scenario.test.strain_rate * simulation.time_step
         compression = int(math.ceil(scenario.test.final_strain / strain_per_step))
         if compression > 100_000_000:
             raise InputError(f"test.strain_rate {scenario.test.strain_rate} 1/s needs "
                              f"{compression} steps to reach final_strain; raise it")
-    return Prepared(simulation, scenario.test.settle_steps, compression, margin)
+    return Prepared(simulation, scenario.test.settle_steps, compression, margin, law,
+                    controller)
 
 
 def _settling_row(simulation: Simulation) -> list[float]:
@@ -126,6 +143,11 @@ def start_compression(prepared: Prepared, scenario: Scenario) -> tuple[float, in
     return height0, bonds
 
 
+COLUMNS = {"settling": len(SETTLING_HEADER), "curve": len(CURVE_HEADER),
+           "consolidation": len(triaxial.CONSOLIDATION_HEADER),
+           "triaxial": len(triaxial.CURVE_HEADER)}
+
+
 def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,
                  overwrite: bool = False) -> dict:
     """Prepare (validating everything), check ``out``, run or resume, write results."""
@@ -134,53 +156,75 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
     checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
     simulation = prepared.simulation
     state = simulation.state
+    test = scenario.test
+    kind = test.type
+    every = scenario.run.record_every
     total = prepared.total_steps
-    spacing = np.linspace(0, total, scenario.run.snapshots + 2) if scenario.run.snapshots \
-        else np.array([0, total])
-    snapshot_steps = sorted({int(round(s)) for s in spacing})
-    loop = {"phase": "settle", "height0": None, "bonds": 0, "written": [], "wall": 0.0}
-    rows = {"settling": [], "curve": []}
-    oedometric = scenario.test.type == "oedometric_compression"
+    if kind == "triaxial":       # shearing starts when consolidation ends: planned then
+        planned = [0, prepared.settle_steps]
+    else:
+        spacing = np.linspace(0, total, scenario.run.snapshots + 2)
+        planned = sorted({int(round(step)) for step in spacing})
+    loop = {"phase": "settle", "height0": None, "volume0": None, "bonds": 0, "written": [],
+            "wall": 0.0, "snapshot_steps": planned, "end": total, "streak": 0,
+            "consolidation": None}
+    rows = {name: [] for name in COLUMNS}
+    curve_name = "triaxial" if kind == "triaxial" else "curve"
 
     def snapshot(sim: Simulation) -> None:
-        if sim.step in snapshot_steps and f"spheres_{sim.step:06d}.vtu" not in loop["written"]:
-            name = f"spheres_{sim.step:06d}.vtu"
+        name = f"spheres_{sim.step:06d}.vtu"
+        if sim.step in loop["snapshot_steps"] and name not in loop["written"]:
             output.write_snapshot(out / name, sim.state)
             loop["written"].append(name)
 
     def record(sim: Simulation) -> None:
         if loop["phase"] == "settle":
             rows["settling"].append(_settling_row(sim))
+        elif loop["phase"] == "consolidate":
+            row = triaxial.consolidation_row(sim, test.confining_pressure)
+            rows["consolidation"].append(row)
+            # counted here, inside the step, so a checkpoint holds it
+            loop["streak"] = loop["streak"] + 1 if row[3] <= test.consolidation_tolerance \
+                else 0
+        elif kind == "triaxial":
+            rows["triaxial"].append(triaxial.curve_row(sim, loop["height0"], loop["volume0"]))
         else:
             rows["curve"].append(_curve_row(sim, loop["height0"]))
 
     def table(name: str) -> np.ndarray:
-        return np.array(rows[name], np.float64).reshape(-1, 5)
+        return np.array(rows[name], np.float64).reshape(-1, COLUMNS[name])
 
     def write_tables() -> None:
-        if oedometric:
-            output.write_rows(out / "settling.csv", SETTLING_HEADER, table("settling"))
-            output.write_rows(out / "curve.csv", CURVE_HEADER, table("curve"))
-        else:
+        if kind == "gravity_deposition":
             output.write_rows(out / "curve.csv", SETTLING_HEADER, table("settling"))
+            return
+        output.write_rows(out / "settling.csv", SETTLING_HEADER, table("settling"))
+        if kind == "triaxial":
+            output.write_rows(out / "consolidation.csv", triaxial.CONSOLIDATION_HEADER,
+                              table("consolidation"))
+            output.write_rows(out / "curve.csv", triaxial.CURVE_HEADER, table("triaxial"))
+        else:
+            output.write_rows(out / "curve.csv", CURVE_HEADER, table("curve"))
 
     def save() -> None:
         arrays = {**{f"sim.{k}": v for k, v in simulation.arrays().items()},
-                  "rows.settling": table("settling"), "rows.curve": table("curve")}
+                  **{f"rows.{name}": table(name) for name in COLUMNS}}
         checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
                                       "model": "dem", "loop": loop})
         write_tables()
 
-    simulation.recorders = [Recorder(Every(scenario.run.record_every), record),
-                            Recorder(Every(1), snapshot)]
+    simulation.recorders = [Recorder(Every(every), record), Recorder(Every(1), snapshot)]
     if resume:
         arrays, meta = checkpoint.load(out, scenario)
         if meta.get("model") != "dem":
             raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not a DEM checkpoint")
         simulation.restore({k[4:]: v for k, v in arrays.items() if k.startswith("sim.")})
-        rows["settling"] = arrays["rows.settling"].tolist()
-        rows["curve"] = arrays["rows.curve"].tolist()
+        for name in COLUMNS:
+            rows[name] = arrays[f"rows.{name}"].tolist()
         loop.update(meta["loop"])
+        if kind == "triaxial" and loop["phase"] != "settle":
+            friction = triaxial.friction_angles(scenario)
+            prepared.law.friction_angle = friction[0 if loop["phase"] == "consolidate" else 1]
     else:
         snapshot(simulation)
         rows["settling"].append(_settling_row(simulation))
@@ -190,25 +234,58 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         nonlocal started
         started = checkpoint.save_if_due(guard, loop, started, save)
 
+    def consolidated(sim: Simulation) -> bool:
+        return loop["streak"] >= test.consolidation_checks
+
     with checkpoint.Guard(scenario.run.checkpoint_seconds) as guard:
         if loop["phase"] == "settle":
             simulation.run(prepared.settle_steps - simulation.step, progress=progress,
-                           between=between, check_every=scenario.run.record_every)
-            if oedometric:
+                           between=between, check_every=every)
+            if kind == "oedometric_compression":
                 loop["height0"], loop["bonds"] = start_compression(prepared, scenario)
                 rows["curve"].append(_curve_row(simulation, loop["height0"]))
-            loop["phase"] = "compress"
-        simulation.run(total - simulation.step, progress=progress, between=between,
-                       check_every=scenario.run.record_every)
+                loop["phase"] = "compress"
+            elif kind == "triaxial":
+                triaxial.start_consolidation(state, prepared.law, prepared.controller,
+                                             scenario)
+                rows["consolidation"].append(
+                    triaxial.consolidation_row(simulation, test.confining_pressure))
+                loop["phase"] = "consolidate"
+        if loop["phase"] == "consolidate":
+            limit = prepared.settle_steps + test.consolidation_steps
+            simulation.run(limit - simulation.step, stop=consolidated, progress=progress,
+                           between=between, check_every=every)
+            loop["consolidation"] = {
+                "converged": consolidated(simulation), "end_step": simulation.step,
+                "steps": simulation.step - prepared.settle_steps,
+                "wall_stresses": triaxial.wall_stresses(state).tolist(),
+                "solid_fraction": float(np.sum(4.0 / 3.0 * np.pi * state.radius**3))
+                / triaxial.box_volume(state)}
+            loop["height0"], loop["volume0"] = triaxial.start_shear(
+                state, prepared.law, prepared.controller, scenario)
+            loop["end"] = simulation.step + prepared.compression_steps
+            spacing = np.linspace(simulation.step, loop["end"], scenario.run.snapshots + 2)
+            loop["snapshot_steps"] = sorted({*loop["snapshot_steps"],
+                                             *(int(round(step)) for step in spacing)})
+            snapshot(simulation)
+            rows["triaxial"].append(triaxial.curve_row(simulation, loop["height0"],
+                                                       loop["volume0"]))
+            loop["phase"] = "shear"
+        simulation.run(loop["end"] - simulation.step, progress=progress, between=between,
+                       check_every=every)
     loop["wall"] += time.perf_counter() - started
-    if simulation.step % scenario.run.record_every:
+    if simulation.step % every:
         record(simulation)
     write_tables()
-    summary = summarise(scenario, prepared, loop, table("curve"), table("settling"))
-    if oedometric:
+    summary = summarise(scenario, prepared, loop, table(curve_name), table("settling"))
+    if kind == "oedometric_compression":
         plot_curve(out / "curve.png", table("curve")[:, 1], table("curve")[:, 2],
-                          title=f"oedometric compression, {state.count} spheres",
-                          ylabel="top wall stress [kPa]", scale=1e-3)
+                   title=f"oedometric compression, {state.count} spheres",
+                   ylabel="top wall stress [kPa]", scale=1e-3)
+    elif kind == "triaxial":
+        plot_curve(out / "curve.png", table("triaxial")[:, 1], table("triaxial")[:, 2],
+                   title=f"triaxial compression at {test.confining_pressure:.4g} Pa, "
+                   f"{state.count} spheres", ylabel="deviator stress [kPa]", scale=1e-3)
     else:
         output.plot_deposition(out / "curve.png", table("settling"),
                                title=f"gravity deposition, {state.count} spheres")
@@ -246,7 +323,11 @@ def summarise(scenario: Scenario, prepared: Prepared, loop: dict, curve: np.ndar
         "settled_height": float(settling[-1, 3]) if len(settling) else None,
         "snapshots": loop["written"],
     }
-    if len(curve):
+    if scenario.test.type == "triaxial":
+        summary.update({"initial_height": loop["height0"],
+                        "consolidation": loop["consolidation"],
+                        **triaxial.summarise(curve)})
+    elif len(curve):
         peak = int(np.argmax(curve[:, 2]))
         summary.update({"initial_height": loop["height0"],
                         "peak_stress": float(curve[peak, 2]),

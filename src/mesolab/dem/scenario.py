@@ -99,21 +99,44 @@ class LoadingTable(Strict):
     ``oedometric_compression``: after settling (bonds made then, if the material is
     cohesive) the top wall is put on the packing and moves down at ``strain_rate`` until
     ``final_strain``; the side walls stay put.
+    ``triaxial`` (Fig. B.3): after settling the top wall is put on the packing; the four
+    lateral walls and the top wall are servo-controlled to ``confining_pressure`` [Pa]
+    (isotropic consolidation, contact friction ``consolidation_friction_angle``) until
+    all six wall stresses stay within ``consolidation_tolerance`` of it for
+    ``consolidation_checks`` successive checks (``run.record_every`` steps apart; at most
+    ``consolidation_steps``); then the top wall moves down at ``strain_rate`` up to
+    ``final_strain`` while the lateral walls keep the confinement. The servo removes
+    ``servo_fraction`` of a wall's stress error per step at most
+    ``servo_max_velocity`` [m/s] (default: the top wall's shearing speed x 10).
     """
 
-    type: Literal["gravity_deposition", "oedometric_compression"]
+    type: Literal["gravity_deposition", "oedometric_compression", "triaxial"]
     gravity: float = Field(default=9.81, ge=0)
     settle_steps: int = Field(default=10_000, ge=0)
     strain_rate: float | None = Field(default=None, gt=0)
     final_strain: float | None = Field(default=None, gt=0, lt=1)
+    confining_pressure: float | None = Field(default=None, gt=0)
+    consolidation_friction_angle: float | None = Field(default=None, ge=0, lt=90)
+    consolidation_tolerance: float = Field(default=0.01, gt=0, lt=1)
+    consolidation_checks: int = Field(default=5, ge=1)
+    consolidation_steps: int = Field(default=200_000, ge=1)
+    servo_fraction: float = Field(default=0.2, gt=0, le=1)
+    servo_max_velocity: float | None = Field(default=None, gt=0)
 
     @model_validator(mode="after")
     def _loading(self):
-        compression = self.type == "oedometric_compression"
+        loading = self.type != "gravity_deposition"
         for key in ("strain_rate", "final_strain"):
-            if compression and getattr(self, key) is None:
-                raise ValueError(f"{key} is required for type 'oedometric_compression'")
-            if not compression and getattr(self, key) is not None:
+            if loading and getattr(self, key) is None:
+                raise ValueError(f"{key} is required for type {self.type!r}")
+            if not loading and getattr(self, key) is not None:
+                raise ValueError(f"{key} does not apply to type {self.type!r}")
+        triaxial = self.type == "triaxial"
+        if triaxial and self.confining_pressure is None:
+            raise ValueError("confining_pressure is required for type 'triaxial'")
+        for key in ("confining_pressure", "consolidation_friction_angle",
+                    "servo_max_velocity"):
+            if not triaxial and getattr(self, key) is not None:
                 raise ValueError(f"{key} does not apply to type {self.type!r}")
         return self
 
@@ -163,7 +186,7 @@ def load(data: dict) -> Scenario:
     material = validate(MaterialTable, data["material"], prefix="material")
     test = validate(LoadingTable, data["test"], prefix="test")
     run = validate(RunTable, data.get("run", {}), prefix="run")
-    if material.cohesive and test.type != "oedometric_compression":
+    if material.cohesive and test.type != "oedometric_compression":  # triaxial: granular
         raise InputError(f"material.tensile_strength/cohesion need test.type = "
                          f"'oedometric_compression' (bonds are made after settling; got "
                          f"{test.type!r})")

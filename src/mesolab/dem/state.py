@@ -1,7 +1,7 @@
 """The state of a sphere DEM model: arrays only (App. B.3, Sect. 2.1).
 
-Spheres, their contact list (pairs with tangential displacement history and the
-cohesive-bond flag, Fig. 2.4) and the six planes of an axis-aligned box are contiguous
+Spheres, their contact list (pairs with tangential displacement history, the
+cohesive-bond flag and the bond's equilibrium distance, Fig. 2.4) and the six planes of an axis-aligned box are contiguous
 arrays of :class:`SphereState`; engines (:mod:`mesolab.dem.engines`) act on them.
 """
 
@@ -45,6 +45,10 @@ class SphereState(State):
         Tangential displacement history of each pair [m] (Eq. 2.2's Delta u_s).
     bonded : (m,) bool
         Cohesive bond (Donzé-Hentz, Fig. 2.4); once broken, never restored.
+    rest_distance : (m,) float64
+        Equilibrium distance of each pair [m]: the centre distance at bonding for a
+        bond (so a freshly bonded packing is at rest), ``r_i + r_j`` for a plain
+        contact. Carried through rebuilds like the tangential history.
     contact_force, contact_moment : (m, 3) float64
         Force on the pair's first sphere [N]; ``n x F_s`` [N] (torque per unit arm).
     contact_overlap : (m,) float64
@@ -84,6 +88,7 @@ class SphereState(State):
     pair: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0, 2, dtype=np.int32))
     shear: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0, 3))
     bonded: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0, dtype=bool))
+    rest_distance: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0))
     contact_force: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0, 3))
     contact_moment: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0, 3))
     contact_overlap: np.ndarray = dataclasses.field(default_factory=lambda: _empty(0))

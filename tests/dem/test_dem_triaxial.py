@@ -1,0 +1,150 @@
+"""Triaxial compression (App. B, Fig. B.3): isotropic consolidation by servo walls, then
+shearing at a constant strain rate under constant confinement.
+
+Four small runs share one loose packing of 150 spheres, consolidated with frictionless
+contacts (the same dense specimen for every contact friction); they differ in the
+contact friction angle or the confining pressure.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import signal
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mesolab.cli import main as mesolab_main
+from mesolab.dem.engines import NewtonIntegrator
+from mesolab.dem.runner import run_scenario
+from mesolab.dem.scenario import load
+
+PRESSURE = 5.0e3           # Pa; K_n / (p d) = 800
+TOLERANCE = 0.01
+
+
+def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, **test):
+    """A triaxial scenario: contact friction ``friction`` [rad], confinement [Pa]."""
+    side = (count * 4 / 3 * math.pi * 0.00125**3 / 0.23) ** (1 / 3)     # loose: 0.23
+    return load({
+        "packing": {"box": [side] * 3, "count": count, "radius_min": 0.001,
+                    "radius_max": 0.0015, "seed": 4},
+        "material": {"density": 2600.0, "normal_stiffness": 1.0e4,
+                     "tangential_stiffness": 5.0e3, "friction_angle": math.degrees(friction),
+                     "damping_ratio": 0.1},
+        "test": {"type": "triaxial", "gravity": 0.0, "settle_steps": 0,
+                 "confining_pressure": pressure, "consolidation_friction_angle": 0.0,
+                 "consolidation_tolerance": TOLERANCE, "strain_rate": 0.5,
+                 "final_strain": final_strain, **test},
+        "run": {"safety": 0.3, "local_damping": 0.3, "record_every": 100, "snapshots": 0},
+    })
+
+
+@functools.cache
+def triaxial(friction=0.5, pressure=PRESSURE):
+    """Run once per session; (summary, curve rows, consolidation rows)."""
+    out = Path(tempfile.mkdtemp(prefix="dem-triaxial-"))
+    summary = run_scenario(scenario(friction, pressure), out)
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+    consolidation = np.loadtxt(out / "consolidation.csv", delimiter=",", skiprows=1)
+    return summary, curve, consolidation
+
+
+def test_consolidation_brings_all_six_walls_to_the_confinement():
+    summary, curve, consolidation = triaxial()
+    result = summary["consolidation"]
+    assert result["converged"] and result["steps"] < 100_000
+    # the bottom wall is not servoed: it reaches p only once the packing is in
+    # equilibrium between the five moving walls
+    np.testing.assert_allclose(result["wall_stresses"], PRESSURE, rtol=TOLERANCE)
+    assert consolidation[0, 1] == 0.0 and consolidation[-1, 3] <= TOLERANCE
+    assert result["solid_fraction"] > 0.5               # from 0.23: compacted
+    assert abs(curve[0, 2]) < 2 * TOLERANCE * PRESSURE  # isotropic: no deviator yet
+
+
+@pytest.mark.parametrize("pressure", [PRESSURE, 4 * PRESSURE])
+def test_lateral_stress_stays_at_the_confinement_while_shearing(pressure):
+    summary, curve, _ = triaxial(0.5, pressure)
+    assert curve[-1, 1] == pytest.approx(0.05, abs=1e-4)              # sheared
+    assert summary["peak_deviator_stress"] > pressure                 # loaded
+    np.testing.assert_allclose(curve[:, 4], pressure, rtol=0.03)
+
+
+def test_peak_deviator_grows_with_the_contact_friction():
+    low, _, _ = triaxial(0.1)
+    high, _, _ = triaxial(0.5)
+    assert high["peak_deviator_stress"] > 1.5 * low["peak_deviator_stress"]
+    assert high["peak_friction_angle"] > low["peak_friction_angle"] + 5.0
+
+
+def test_frictionless_spheres_mobilise_a_far_smaller_friction_angle():
+    smooth, _, _ = triaxial(0.0)
+    rough, _, _ = triaxial(0.5)
+    assert smooth["peak_friction_angle"] < 0.5 * rough["peak_friction_angle"]
+    assert smooth["peak_friction_angle"] < 15.0     # random frictionless packings: ~5-10
+
+
+def test_cohesionless_strength_is_proportional_to_the_confinement():
+    """No cohesion, so q_peak ~ p: the mobilised friction angle is the same at p and
+    4 p within 4 degrees (the linear contacts are 4 times softer relative to p at 4 p,
+    K_n / (p d) = 800 and 200, which changes density and dilatancy a little)."""
+    low, _, _ = triaxial(0.5, PRESSURE)
+    high, _, _ = triaxial(0.5, 4 * PRESSURE)
+    assert abs(high["peak_friction_angle"] - low["peak_friction_angle"]) < 4.0
+    ratio = high["peak_deviator_stress"] / low["peak_deviator_stress"]
+    assert 3.0 < ratio < 5.0
+
+
+def test_bad_triaxial_input_names_its_key():
+    from mesolab.errors import InputError
+
+    data = scenario().model_dump(mode="json")
+    data["test"]["confining_pressure"] = None
+    data["test"] = {k: v for k, v in data["test"].items() if v is not None}
+    with pytest.raises(InputError, match="^test"):
+        load(data)
+    data = scenario().model_dump(mode="json")
+    data["test"]["type"] = "oedometric_compression"
+    with pytest.raises(InputError, match="confining_pressure does not apply"):
+        load({**data, "test": {k: v for k, v in data["test"].items() if v is not None}})
+
+
+@pytest.mark.parametrize("calls", [1500, 10500])      # consolidating; shearing
+def test_interrupted_triaxial_resumes_to_the_same_curve(tmp_path, monkeypatch, calls):
+    data = scenario(count=60, final_strain=0.01).model_dump(mode="json")
+    path = tmp_path / "tri.toml"
+    path.write_text("".join(
+        f"[{table}]\n" + "".join(f"{key} = {json.dumps(value)}\n"
+                                  for key, value in fields.items() if value is not None)
+        for table, fields in data.items()))
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert mesolab_main(["dem", str(path), "--out", str(whole), "--quiet"]) == 0
+    summary = json.loads((whole / "summary.json").read_text())
+    consolidating = calls < summary["consolidation"]["end_step"]
+    assert consolidating == (calls == 1500) and calls < summary["steps"]
+    original = NewtonIntegrator.apply
+    seen = {"n": 0}
+
+    def apply(self, state, simulation):
+        original(self, state, simulation)
+        seen["n"] += 1
+        if seen["n"] == calls:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet"]) == 130
+    monkeypatch.setattr(NewtonIntegrator, "apply", original)
+    assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
+    for name in ("curve.csv", "consolidation.csv"):
+        assert (whole / name).read_bytes() == (parts / name).read_bytes(), name
+    assert (whole / "curve.csv").read_text().splitlines()[0] == \
+        "step,axial_strain,deviator_stress,volumetric_strain,lateral_stress," \
+        "kinetic_energy,contacts"
+    second = json.loads((parts / "summary.json").read_text())
+    for key in ("steps", "consolidation", "peak_deviator_stress", "peak_friction_angle"):
+        assert summary[key] == second[key]
