@@ -244,3 +244,14 @@ def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
     assert verify_cases.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
     assert verify_cases.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
     assert verify_cases.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"
+
+
+def test_scatter_difference_states_two_stds_with_their_uncertainty():
+    """The scatter check's note: the difference of two sample stds with the combined
+    standard error of each std (std / sqrt(2 (n - 1)))."""
+    first, second = [9e6, 11e6, 10e6, 12e6], [8e6, 8e6, 9e6, 7e6]
+    a, b = np.std(first, ddof=1), np.std(second, ddof=1)
+    error = np.hypot(a, b) / np.sqrt(6) / 1e6
+    assert verify_cases.scatter_difference(first, second, 1e6, "MPa") == \
+        f"difference {(a - b) / 1e6:.2f} +- {error:.2f} MPa"
+    assert "nan" in verify_cases.scatter_difference([1.0], [1.0, 2.0])

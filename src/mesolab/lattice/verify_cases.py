@@ -29,7 +29,12 @@ from mesolab.analysis.curves import (
 )
 from mesolab.lattice.verify_calibration import case_calibration
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
-from mesolab.lattice.verify_statistics import difference, mean_error, quartiles
+from mesolab.lattice.verify_statistics import (
+    difference,
+    mean_error,
+    quartiles,
+    scatter_difference,
+)
 from mesolab.lattice.verify_two_phase import case_two_phase
 
 ONE_PHASE = {"eps_min": 0.0005, "p": 0.6, "p_compression": 0.2}
@@ -174,7 +179,9 @@ def case_tension_density(out: Path, quick: bool) -> dict:
          strain[0] > strain[-1]),
         ("ductility rises with density (Sect. 5.3, seed medians)", duct[-1] > duct[0]),
         (f"strength scatter grows as the density falls (Sect. 5.3, std over "
-         f"{len(seeds)} seeds)", scatter[0] > scatter[-1]),
+         f"{len(seeds)} seeds; lowest minus highest density: "
+         f"{scatter_difference(column(2, 0), column(2, -1), 1e6, 'MPa')})",
+         scatter[0] > scatter[-1]),
     ]
     return {"title": "Three-phase tension vs aggregate density (Sect. 5.3, Table 5.6)",
             "thesis": "strength 0.7-1.7 MPa (its own stress scale) falling with density, "

@@ -20,6 +20,23 @@ def difference(first, second, scale: float = 1.0, unit: str = "",
             + (f" {unit}" if unit else ""))
 
 
+def scatter_difference(first, second, scale: float = 1.0, unit: str = "",
+                       decimals: int = 2) -> str:
+    """``std(first) - std(second)`` of two seed sets' sample standard deviations with
+    its standard error, as a check's note (each std's error is std / sqrt(2 (n - 1)),
+    the normal-sample approximation the report prints beside each std)."""
+    errors = []
+    stds = []
+    for values in (first, second):
+        values = np.asarray(values, dtype=float)
+        std = float(np.std(values, ddof=1)) if len(values) > 1 else float("nan")
+        stds.append(std)
+        errors.append(std / np.sqrt(2 * (len(values) - 1)) if len(values) > 1 else float("nan"))
+    error = float(np.hypot(*errors))
+    return (f"difference {(stds[0] - stds[1]) / scale:.{decimals}f} +- "
+            f"{error / scale:.{decimals}f}" + (f" {unit}" if unit else ""))
+
+
 def quartiles(values) -> str:
     """The middle half of a seed set's values, ``"quartiles 0.24-2.12"``: the spread a
     median ductility comes with (its values range over two decades between seeds)."""
