@@ -9,6 +9,11 @@ element-force scratch of the gather, divided by the number of elements.
 
     python benchmarks/bench_fem.py              # 1 thread, then all threads
     python benchmarks/bench_fem.py --steps 50   # shorter
+
+``mesolab fem`` runs on 1 thread unless ``--threads`` is given: on this project's 2
+shared cores the whole step took 7.3 ms on 1 thread and 24.7 ms on 2 while another
+process held the second core, and 8.0-9.3 against 3.5-4.2 ms when it was idle
+(``NUMBA_NUM_THREADS=2``, 100 steps, three runs each; see ``mesolab.fem.cli.NOTE``).
 """
 
 from __future__ import annotations

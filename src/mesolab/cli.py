@@ -55,9 +55,11 @@ _DELEGATED = {
     "silo": ("mesolab.silo.cli", "add_arguments", "run",
              "cellular automata for granular flow in silos"),
     "dem": ("mesolab.dem.cli", "add_arguments", "run",
-            "sphere discrete element method (App. B): deposition, oedometric compression"),
+            "sphere discrete element method (App. B): deposition, oedometric and triaxial "
+            "compression"),
     "fem": ("mesolab.fem.cli", "add_arguments", "run",
-            "explicit finite elements (App. B): a tetrahedral beam in uniaxial extension"),
+            "explicit finite elements (App. B): tetrahedral beams in extension, waves, a "
+            "cantilever"),
     "bench": ("mesolab.lattice.bench", "add_arguments", "run",
               "print throughput figures for this machine"),
 }
@@ -66,8 +68,8 @@ _DELEGATED = {
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
     parser.add_argument("--threads", type=int, default=None, metavar="N",
-                        help="number of compute threads (default: all cores; at most "
-                             "the cores Numba sees)")
+                        help="number of compute threads (default: all cores, but 1 for silo "
+                             "and fem runs, see their help; at most the cores Numba sees)")
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:

@@ -88,3 +88,27 @@ def central_difference(displacement, velocity, force, mass, constrained, prescri
     damped = damped * (1 - local_damping * np.sign(damped * velocity))
     new_velocity = np.where(constrained, prescribed, velocity + dt * damped / mass[:, None])
     return displacement + dt * new_velocity, new_velocity
+
+
+def group_axial_stress(position, tetrahedra, displacement, young_modulus, poisson_ratio, groups):
+    """Volume-weighted mean sigma_xx of each group (a list of element index lists)."""
+    _, volume = geometry(position, tetrahedra)
+    _, stress = strain_stress(position, tetrahedra, displacement, young_modulus, poisson_ratio)
+    return np.array([np.average(stress[group, 0, 0], weights=volume[group]) for group in groups])
+
+
+def face_area_shares(position, tetrahedra, axis, value):
+    """Area / 3 of every boundary triangle in the plane x[axis] = value, per corner:
+    faces found by counting each element's 4 faces in a dictionary."""
+    count = {}
+    for corners in tetrahedra:
+        for drop in range(4):
+            face = tuple(sorted(int(c) for i, c in enumerate(corners) if i != drop))
+            count[face] = count.get(face, 0) + 1
+    share = np.zeros(len(position))
+    for face, times in count.items():
+        x = position[list(face)]
+        if times == 1 and np.allclose(x[:, axis], value):
+            area = 0.5 * np.linalg.norm(np.cross(x[1] - x[0], x[2] - x[0]))
+            share[list(face)] += area / 3
+    return share

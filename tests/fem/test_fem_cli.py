@@ -44,9 +44,48 @@ def main():
 
 def write(tmp_path, name="scenario.toml", **tables):
     path = tmp_path / name
-    path.write_text(SCENARIO.format(**{key: tables.get(key, "") for key in
-                                       ("mesh", "material", "test", "run")}))
+    text = SCENARIO.format(**{key: tables.get(key, "") for key in
+                              ("mesh", "material", "test", "run")})
+    if "type =" in tables.get("test", ""):
+        text = text.replace("strain = 1e-3\n", "")         # a key of uniaxial_extension only
+    path.write_text(text)
     return path
+
+
+WAVE = """
+[mesh]
+length = 1.0
+width = 0.05
+height = 0.05
+divisions = [50, 1, 1]
+[material]
+young_modulus = 30e9
+poisson_ratio = 0.0
+density = 2400.0
+[test]
+type = "wave"
+far_end = "{far_end}"
+stations = [0.3, 0.6]
+[run]
+snapshots = 2
+"""
+
+CANTILEVER = """
+[mesh]
+length = 0.5
+width = 0.05
+height = 0.05
+divisions = [10, 1, 1]
+[material]
+young_modulus = 30e9
+poisson_ratio = 0.2
+density = 2400.0
+[test]
+type = "cantilever"
+gravity = [0.0, -9.81, 0.0]
+[run]
+snapshots = 0
+"""
 
 
 def parse(text):
@@ -67,6 +106,14 @@ def parse(text):
     ("strain = 1e-3", "type = 'torsion'", "test.type"),
     ("snapshots = 3", "safety = 1.5", "run.safety"),
     ("record_every = 25", "record_every = 0", "run.record_every"),
+    ("strain = 1e-3", "type = 'wave'\nstrain = 1e-3", "test.strain is not a known key"),
+    ("strain = 1e-3", "type = 'wave'\nfar_end = 'sticky'", "test.far_end"),
+    ("strain = 1e-3", "type = 'wave'\nstations = [0.5, 1.5]", "test.stations: must be fractions"),
+    ("strain = 1e-3", "type = 'wave'\npulse_stress = 0.0", "test.pulse_stress: must be nonzero"),
+    ("strain = 1e-3", "type = 'wave'\npulse_duration = -1e-5", "test.pulse_duration"),
+    ("strain = 1e-3", "type = 'cantilever'\nperiods = 0", "test.periods"),
+    ("strain = 1e-3", "type = 'cantilever'\ngravity = [0, 1]", "test.gravity: must be 3"),
+    ("strain = 1e-3", "type = 'cantilever'\nstrain = 1e-3", "test.strain is not a known key"),
 ])
 def test_scenario_errors_name_the_key(old, new, message):
     text = SCENARIO.format(mesh="scheme = 'six'", material="", test="", run="")
@@ -113,6 +160,9 @@ def test_run_writes_all_outputs(tmp_path, main):
     ({"material": "colour = 1"}, "material.colour"),
     ({"mesh": "distortion = 0.1\nseed = -1"}, "mesh.seed"),
     ({"run": "time_step = 1.0"}, "run.time_step must be <="),
+    ({"test": "type = 'cantilever'\ngravity = [9.81, 0.0, 0.0]"},
+     "test.gravity must be nonzero and perpendicular to the beam axis x"),
+    ({"test": "type = 'wave'\npulse_duration = 1e-4"}, "test.pulse_duration must be < 2 (L - x_last)"),
 ])
 def test_bad_input_exits_2_without_touching_results(tmp_path, capsys, main, tables, message):
     out = tmp_path / "out"
@@ -125,6 +175,47 @@ def test_bad_input_exits_2_without_touching_results(tmp_path, capsys, main, tabl
     assert (out / "summary.json").read_text() == "precious"
 
 
+@pytest.mark.parametrize("far_end, sign", [("free", -1.0), ("fixed", 1.0)])
+def test_wave_run_writes_station_histories_and_the_front_speed(tmp_path, main, far_end, sign):
+    path = tmp_path / "wave.toml"
+    path.write_text(WAVE.format(far_end=far_end))
+    out = tmp_path / "out"
+    assert main(["fem", str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert (out / "curve.csv").read_text().startswith("step,time,stress_1,stress_2\n")
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+    assert curve[-1, 0] == summary["steps"] and len(curve) == summary["steps"] + 1
+    assert summary["test"] == "wave" and summary["far_end"] == far_end
+    assert summary["stations"] == pytest.approx([0.3, 0.6])
+    assert summary["bar_speed"] == pytest.approx(np.sqrt(30e9 / 2400.0))
+    assert summary["front_speed_relative_error"] == pytest.approx(0.0, abs=0.02)
+    assert summary["arrivals_within_tolerance"]
+    assert min(curve[:, 2]) == pytest.approx(-1e6, rel=0.05)        # the compressive pulse
+    for ratio in summary["reflection_ratio"]:
+        assert np.sign(ratio) == sign
+    assert (out / "curve.png").is_file() and len(summary["snapshots"]) == 2
+
+
+def test_cantilever_run_reports_the_deflection_against_timoshenko(tmp_path, main, capsys):
+    path = tmp_path / "cantilever.toml"
+    path.write_text(CANTILEVER)
+    out = tmp_path / "out"
+    assert main(["fem", str(path), "--out", str(out)]) == 0
+    assert "against Timoshenko's" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert (out / "curve.csv").read_text().startswith("step,time,tip_deflection,kinetic_energy\n")
+    # q L^4 / (8 E I) for the load along y
+    q, length, inertia = 2400.0 * 9.81 * 0.05**2, 0.5, 0.05**4 / 12
+    assert summary["euler_bernoulli_deflection"] == pytest.approx(
+        q * length**4 / (8 * 30e9 * inertia), rel=1e-9)
+    assert summary["timoshenko_deflection"] > summary["euler_bernoulli_deflection"]
+    # one cell through the height: locked, a quarter of the deflection, and at rest
+    assert -0.9 < summary["relative_error"] < -0.5
+    assert summary["settling"] < 1e-4
+    assert summary["mass_damping"] == pytest.approx(
+        4 * np.pi * summary["first_bending_frequency"])
+
+
 def test_missing_file_and_occupied_folder_exit_2(tmp_path, main):
     assert main(["fem", str(tmp_path / "nope.toml"), "--quiet"]) == 2
     out = tmp_path / "out"
@@ -135,8 +226,13 @@ def test_missing_file_and_occupied_folder_exit_2(tmp_path, main):
     assert main(["fem", str(path), "--out", str(out), "--quiet", "--overwrite"]) == 0
 
 
-def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, main):
-    path = write(tmp_path)
+@pytest.mark.parametrize("kind", ["uniaxial_extension", "wave"])
+def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, main, kind):
+    if kind == "wave":
+        path = tmp_path / "wave.toml"
+        path.write_text(WAVE.format(far_end="free"))
+    else:
+        path = write(tmp_path)
     whole, parts = tmp_path / "whole", tmp_path / "parts"
     assert main(["fem", str(path), "--out", str(whole), "--quiet"]) == 0
     original = Simulation.run
@@ -164,6 +260,32 @@ def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, main):
     assert one == two
     assert sorted(p.name for p in parts.glob("*.vtu")) == sorted(p.name for p in whole.glob("*.vtu"))
     assert not (parts / "checkpoint.npz").exists()
+
+
+def run_example(tmp_path, main, name):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "fem" / name
+    out = tmp_path / "out"
+    assert main(["fem", str(path), "--out", str(out), "--quiet"]) == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("name, far_end", [("wave_free_end.toml", "free"),
+                                           ("wave_fixed_end.toml", "fixed")])
+def test_wave_examples_run_at_the_bar_speed(tmp_path, main, name, far_end):
+    summary = run_example(tmp_path, main, name)
+    assert summary["far_end"] == far_end and summary["arrivals_within_tolerance"]
+    assert abs(summary["front_speed_relative_error"]) < 0.02
+    assert np.sign(summary["reflection_ratio"][-1]) == (-1 if far_end == "free" else 1)
+
+
+@pytest.mark.validation
+def test_cantilever_example_is_within_its_locking_error(tmp_path, main):
+    """4 cells through the height: 18.5 % too stiff (see test_fem_cantilever)."""
+    summary = run_example(tmp_path, main, "cantilever_gravity.toml")
+    assert -0.21 < summary["relative_error"] < -0.15
+    assert summary["settling"] < 1e-4
 
 
 @pytest.mark.parametrize("name", ["uniaxial_extension.toml", "uniaxial_distorted.toml"])

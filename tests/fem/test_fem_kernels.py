@@ -6,6 +6,7 @@ import fem_reference as reference
 import numpy as np
 import pytest
 
+from mesolab.errors import InputError
 from mesolab.fem import _kernels, box_mesh, elastic_state, internal_force, strain_stress
 from mesolab.fem.state import element_geometry
 
@@ -44,6 +45,33 @@ def test_strain_stress_matches_reference(distorted):
     np.testing.assert_allclose(strain, expected_strain, rtol=1e-10, atol=1e-18)
     np.testing.assert_allclose(stress, expected_stress, rtol=1e-10,
                                atol=1e-12 * np.abs(expected_stress).max())
+
+
+def test_group_axial_stress_matches_reference(distorted):
+    from mesolab.fem import element_groups, mean_axial_stress
+
+    mesh, state = distorted
+    rng = np.random.default_rng(2)
+    groups = [rng.choice(state.elements, size, replace=False) for size in (1, 5, 17)]
+    groups.append(np.arange(state.elements))
+    start, element = element_groups(groups, state.elements)
+    expected = reference.group_axial_stress(mesh.nodes, mesh.tetrahedra, state.displacement,
+                                            E, NU, groups)
+    np.testing.assert_allclose(mean_axial_stress(state, start, element), expected, rtol=1e-10,
+                               atol=1e-12 * np.abs(expected).max())
+    with pytest.raises(InputError, match="element group 1 is empty"):
+        element_groups([[0], []], state.elements)
+
+
+@pytest.mark.parametrize("axis, side", [(0, 0), (0, 1), (1, 0), (2, 1)])
+def test_face_area_shares_match_reference(distorted, axis, side):
+    mesh, _ = distorted
+    value = mesh.nodes[:, axis].max() if side else mesh.nodes[:, axis].min()
+    expected = reference.face_area_shares(mesh.nodes, mesh.tetrahedra, axis, value)
+    np.testing.assert_allclose(mesh.face_area_shares(axis, value, 1e-12), expected, rtol=1e-12,
+                               atol=1e-18)
+    size = np.ptp(mesh.nodes, axis=0)
+    assert expected.sum() == pytest.approx(np.prod(np.delete(size, axis)), rel=1e-12)
 
 
 def test_lumped_mass_matches_reference_and_sums_to_rho_v(distorted):

@@ -13,7 +13,7 @@ import hashlib
 import numba
 import numpy as np
 from mesolab.core import Simulation
-from mesolab.fem import box_mesh, internal_force, strain_stress
+from mesolab.fem import bar_wave, box_mesh, internal_force, mean_axial_stress, strain_stress
 from mesolab.fem.setups import uniaxial_extension
 
 def digest():
@@ -29,6 +29,12 @@ def digest():
     for array in (state.displacement, state.velocity, state.force, state.reaction,
                   *strain_stress(state)):
         h.update(array.tobytes())
+    wave = bar_wave(mesh, 30e9, 0.2, 2400.0, far_end="fixed")
+    simulation = Simulation(wave.state, wave.engines, safety=0.8)
+    for _ in range(20):
+        simulation.run(5)
+        h.update(mean_axial_stress(wave.state, wave.group_start, wave.group_element).tobytes())
+    h.update(wave.state.displacement.tobytes())
     return h.hexdigest()
 
 results = []
@@ -47,3 +53,35 @@ def test_one_and_two_threads_give_identical_results():
                             text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     assert result.stdout.strip().endswith("SAME"), result.stdout
+
+
+DEFAULT_SCRIPT = r"""
+import sys
+import numba
+import mesolab.fem.runner as runner
+from mesolab import cli
+
+seen = []
+def fake(scenario, out, **options):
+    seen.append(numba.get_num_threads())
+    return {}
+runner.run_scenario = fake
+path = sys.argv[1]
+assert cli.main(["fem", path, "--out", sys.argv[2], "--quiet"]) == 0
+assert cli.main(["fem", path, "--out", sys.argv[2], "--quiet", "--threads", "2"]) == 0
+print(seen, numba.get_num_threads())
+"""
+
+
+def test_fem_runs_default_to_one_thread(tmp_path):
+    """Without --threads a run uses 1 thread (see mesolab.fem.cli.NOTE), with --threads 2
+    it uses 2; the pool's setting is restored afterwards."""
+    from pathlib import Path
+
+    scenario = Path(__file__).resolve().parents[2] / "examples" / "fem" / "wave_free_end.toml"
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    result = subprocess.run([sys.executable, "-c", DEFAULT_SCRIPT, str(scenario),
+                             str(tmp_path / "out")], env=env, capture_output=True, text=True,
+                            timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.split("\n")[-2] == "[1, 2] 2"

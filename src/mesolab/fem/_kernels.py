@@ -183,3 +183,22 @@ def central_difference(displacement, velocity, force, mass, constrained, prescri
                 v += time_step * f / mass[n]
             velocity[n, i] = v
             displacement[n, i] += time_step * v
+
+
+@numba.njit(cache=True, parallel=True)
+def group_axial_stress(displacement, tetrahedra, gradient, volume, lame_lambda, lame_mu,
+                       group_start, group_element, result):
+    """Volume-weighted mean axial stress sigma_xx [Pa] of element groups (wave stations).
+
+    Group g holds the elements ``group_element[group_start[g]:group_start[g + 1]]``; each
+    group gathers its own elements, so no two threads write the same slot.
+    """
+    for g in prange(result.shape[0]):
+        total = 0.0
+        weight = 0.0
+        for k in range(group_start[g], group_start[g + 1]):
+            e = group_element[k]
+            e00, e11, e22, _, _, _ = _strain(displacement, tetrahedra, gradient, e)
+            total += volume[e] * (lame_lambda * (e00 + e11 + e22) + 2.0 * lame_mu * e00)
+            weight += volume[e]
+        result[g] = total / weight

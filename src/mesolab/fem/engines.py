@@ -2,8 +2,9 @@
 element response (*FEMLaw*), gravity, boundary conditions, time integration.
 
 The order in a :class:`mesolab.core.Simulation` is the thesis's: ``InternalForce``
-(resets and fills the nodal forces), ``Gravity``, ``PrescribedMotion`` (the supports'
-reactions and velocities), ``CentralDifference`` (accelerations and the leapfrog step).
+(resets and fills the nodal forces), the loads ``Gravity`` and ``PulseLoad`` (a struck
+face's sin^2 traction pulse), ``PrescribedMotion`` (the supports' reactions and
+velocities), ``CentralDifference`` (accelerations and the leapfrog step).
 """
 
 from __future__ import annotations
@@ -75,6 +76,43 @@ class Gravity(Engine):
 
     def apply(self, state: ElasticState, simulation) -> None:
         state.force += state.mass[:, None] * self.acceleration
+
+
+class PulseLoad(Engine):
+    """Nodal forces of a smooth load pulse: ``F(t) = force sin^2(pi t / T)`` for
+    ``0 <= t < T``, zero afterwards (so a struck face is free once the pulse is over).
+
+    Parameters
+    ----------
+    force : (n, 3) float
+        Peak nodal forces [N] (a traction times each node's area share,
+        :meth:`TetraMesh.face_area_shares`).
+    duration : float
+        T [s], > 0.
+
+    The force is evaluated at the time of the step's forces, ``simulation.time``, and
+    added to ``state.force``; apply it after :class:`InternalForce`. sin^2 has a
+    continuous slope at both ends, so its spectrum falls as f^-3 past its main lobe
+    (f < 2 / T) and the mesh's short, dispersive waves are barely excited.
+    """
+
+    def __init__(self, force, duration: float):
+        force = np.asarray(force, dtype=np.float64)
+        if force.ndim != 2 or force.shape[1] != 3 or not np.all(np.isfinite(force)):
+            raise InputError(f"pulse force must be finite with shape (n, 3) (got {force.shape})")
+        if not (math.isfinite(duration) and duration > 0):
+            raise InputError(f"pulse duration must be > 0 s (got {duration!r})")
+        self.force = force
+        self.duration = float(duration)
+
+    def factor(self, time: float) -> float:
+        """sin^2(pi t / T) for 0 <= t < T, else 0."""
+        return math.sin(math.pi * time / self.duration) ** 2 if 0 <= time < self.duration else 0.0
+
+    def apply(self, state: ElasticState, simulation) -> None:
+        factor = self.factor(simulation.time)
+        if factor != 0.0:
+            state.force += factor * self.force
 
 
 class PrescribedMotion(Engine):

@@ -120,6 +120,20 @@ class TetraMesh:
                              f"is shared by {count.max()} tetrahedra")
         return unique[count == 1]
 
+    def face_area_shares(self, axis: int, value: float, tolerance: float) -> np.ndarray:
+        """Each node's share of the boundary faces in the plane ``x[axis] = value`` [m^2],
+        shape (n,): a third of each triangle's area at each of its corners, the
+        consistent nodal load of a uniform traction on linear triangles (per unit
+        traction). Zero off the plane; nodes within ``tolerance`` [m] count as on it."""
+        faces = self.boundary_faces()
+        on_plane = np.abs(self.nodes[:, axis] - value) <= tolerance
+        faces = faces[on_plane[faces].all(axis=1)]
+        x = self.nodes[faces]
+        area = 0.5 * np.linalg.norm(np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]), axis=1)
+        share = np.zeros(len(self.nodes))
+        np.add.at(share, faces.ravel(), np.repeat(area / 3.0, 3))   # setup only, not per step
+        return share
+
     def __repr__(self) -> str:
         return f"TetraMesh({len(self.nodes)} nodes, {len(self.tetrahedra)} tetrahedra)"
 

@@ -3,12 +3,20 @@
 Outputs in the result folder:
 
 =====================  ==========================================================
-``curve.csv``          ``step,strain,stress,lateral_strain`` (stress in Pa)
-``curve.png``          the stress-strain curve
+``curve.csv``          one row per record: ``step`` and the setup's columns:
+                       uniaxial_extension ``strain,stress,lateral_strain`` (Pa);
+                       wave ``time,stress_1,...,stress_k`` (sigma_xx [Pa] at
+                       each station); cantilever ``time,tip_deflection,
+                       kinetic_energy`` (s, m along g, J)
+``curve.png``          stress-strain curve; station stress histories; tip
+                       deflection against time
 ``mesh_NNNNNN.vtu``    snapshots at step NNNNNN: displacement and velocity (point
                        data), strain and stress tensors (cell data, 9 components)
-``summary.json``       scenario echo, sizes, time step, fitted ``young_modulus`` and
-                       ``poisson_ratio``, ``wall_time_s``
+``summary.json``       scenario echo, sizes, time step, ``wall_time_s`` and the
+                       setup's results: fitted ``young_modulus`` and
+                       ``poisson_ratio``; ``front_speed`` against ``bar_speed``,
+                       arrival times and tolerances, reflection peaks and ratios;
+                       ``tip_deflection`` against Timoshenko and Euler-Bernoulli
 ``checkpoint.npz``     while the run is unfinished: what ``--resume`` continues
 =====================  ==========================================================
 """
@@ -28,13 +36,15 @@ from mesolab.core import Simulation, checkpoint
 from mesolab.errors import InputError
 from mesolab.fem.mesh import TetraMesh, box_mesh, read_mesh
 from mesolab.fem.scenario import MeshTable, Scenario
-from mesolab.fem.setups import UniaxialExtension, fit_elastic, uniaxial_extension
+from mesolab.fem.setups import uniaxial_extension
 from mesolab.fem.state import ElasticState, strain_stress
 from mesolab.record.files import write_csv, write_json
 
 #: files whose presence means the folder holds (possibly partial) FEM results
 RESULT_FILES = ("summary.json", "curve.csv", checkpoint.CHECKPOINT)
-CURVE_HEADER = ("step", "strain", "stress", "lateral_strain")
+#: damping (local, mass) of each test type where [run] leaves it out
+DEFAULT_DAMPING = {"uniaxial_extension": (0.3, 0.0), "wave": (0.0, 0.0),
+                   "cantilever": (0.0, None)}
 
 
 def build_mesh(table: MeshTable) -> TetraMesh:
@@ -49,23 +59,46 @@ def build_mesh(table: MeshTable) -> TetraMesh:
 class Prepared:
     """Everything a run needs, built (and validated) before anything is written."""
 
-    setup: UniaxialExtension
+    setup: object
     simulation: Simulation
     steps: int
     record_every: int
     snapshot_steps: list[int]
-    fit_from_strain: float
+
+    @property
+    def header(self) -> tuple[str, ...]:
+        return ("step", *self.setup.header)
+
+
+def build_setup(scenario: Scenario, mesh: TetraMesh):
+    """The setup object of ``test.type`` (see :mod:`mesolab.fem.setups`)."""
+    material, test, run = scenario.material, scenario.test, scenario.run
+    local, mass = DEFAULT_DAMPING[test.type]
+    local = local if run.local_damping is None else run.local_damping
+    mass = mass if run.mass_damping is None else run.mass_damping
+    elastic = (mesh, material.young_modulus, material.poisson_ratio, material.density)
+    if test.type == "wave":
+        from mesolab.fem.wave import bar_wave
+
+        return bar_wave(*elastic, pulse_stress=test.pulse_stress,
+                         pulse_duration=test.pulse_duration, far_end=test.far_end,
+                         stations=test.stations, duration=test.duration,
+                         mass_damping=mass, local_damping=local)
+    if test.type == "cantilever":
+        from mesolab.fem.cantilever import cantilever
+
+        return cantilever(*elastic, gravity=test.gravity, periods=test.periods,
+                          mass_damping=mass, local_damping=local)
+    return uniaxial_extension(*elastic, strain=test.strain, strain_rate=test.strain_rate,
+                              ramp_fraction=test.ramp_fraction, mass_damping=mass,
+                              local_damping=local, gravity=test.gravity)
 
 
 def prepare(scenario: Scenario) -> Prepared:
     """Build mesh, state, engines and the simulation; all input errors surface here."""
     mesh = build_mesh(scenario.mesh)
-    material, test, run = scenario.material, scenario.test, scenario.run
-    setup = uniaxial_extension(mesh, material.young_modulus, material.poisson_ratio,
-                               material.density, strain=test.strain,
-                               strain_rate=test.strain_rate, ramp_fraction=test.ramp_fraction,
-                               mass_damping=run.mass_damping, local_damping=run.local_damping,
-                               gravity=test.gravity)
+    run = scenario.run
+    setup = build_setup(scenario, mesh)
     simulation = Simulation(setup.state, setup.engines,
                             time_step="auto" if run.time_step is None else run.time_step,
                             safety=run.safety)
@@ -73,17 +106,14 @@ def prepare(scenario: Scenario) -> Prepared:
     if simulation.time_step > critical * 1.0000001:
         raise InputError(f"run.time_step must be <= the critical time step {critical:.4g} s "
                          f"(got {run.time_step!r})")
-    steps = max(1, math.ceil(setup.loading_time / simulation.time_step - 1e-9))
+    steps = max(1, math.ceil(setup.duration / simulation.time_step - 1e-9))
     if steps > 50_000_000:
-        raise InputError(f"the run would take {steps} steps (> 5e7); raise test.strain_rate "
-                         "or coarsen the mesh")
-    record_every = run.record_every or max(1, steps // 200)
+        raise InputError(f"the run would take {steps} steps (> 5e7); shorten the test "
+                         "(test.strain_rate, test.duration, test.periods) or coarsen the mesh")
+    record_every = run.record_every or max(1, steps // setup.records)
     snapshot_steps = (sorted({int(round(s)) for s in np.linspace(0, steps, run.snapshots)})
                       if run.snapshots > 1 else ([steps] if run.snapshots == 1 else []))
-    # the ramp covers the strain fraction f / (2 - f); fit past it, and past 1/4
-    ramp_strain = test.ramp_fraction / (2.0 - test.ramp_fraction)
-    fit_from = test.strain * min(0.9, max(0.25, 2.0 * ramp_strain))
-    return Prepared(setup, simulation, steps, record_every, snapshot_steps, fit_from)
+    return Prepared(setup, simulation, steps, record_every, snapshot_steps)
 
 
 def write_vtu(path: Path, state: ElasticState) -> None:
@@ -107,7 +137,8 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
     setup, simulation = prepared.setup, prepared.simulation
     state = setup.state
     loop = {"wall": 0.0, "written": []}
-    rows = [(0, 0.0, 0.0, 0.0)]
+    header = prepared.header
+    rows = [(0, *setup.record(simulation))]
 
     def snapshot():
         path = out / f"mesh_{simulation.step:06d}.vtu"
@@ -115,10 +146,11 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         loop["written"].append(path.name)
 
     def save():
-        arrays = {**simulation.arrays(), "loop.rows": np.array(rows, np.float64).reshape(-1, 4)}
+        arrays = {**simulation.arrays(),
+                  "loop.rows": np.array(rows, np.float64).reshape(-1, len(header))}
         checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
                                       "model": "fem", "loop": loop})
-        write_csv(out / "curve.csv", CURVE_HEADER, _csv_rows(rows))
+        write_csv(out / "curve.csv", header, _csv_rows(rows))
 
     if resume:
         arrays, meta = checkpoint.load(out, scenario)
@@ -144,7 +176,7 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
                 simulation.run(chunk)
                 if (simulation.step % prepared.record_every == 0
                         or simulation.step == prepared.steps):
-                    rows.append((simulation.step, *setup.measure()))
+                    rows.append((simulation.step, *setup.record(simulation)))
                 if simulation.step in prepared.snapshot_steps:
                     snapshot()
                 bar.update(chunk)
@@ -152,14 +184,9 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         finally:
             bar.close()
     wall = loop["wall"] + time.perf_counter() - started
-    curve = np.array(rows, np.float64).reshape(-1, 4)
-    write_csv(out / "curve.csv", CURVE_HEADER, _csv_rows(rows))
-    from mesolab.record.plots import plot_curve
-
-    plot_curve(out / "curve.png", curve[:, 1], curve[:, 2],
-               title=f"uniaxial extension, {state.elements} tetrahedra")
-    young, poisson = fit_elastic(curve, prepared.fit_from_strain)
-    material = scenario.material
+    curve = np.array(rows, np.float64).reshape(-1, len(header))
+    write_csv(out / "curve.csv", header, _csv_rows(rows))
+    setup.plot(out / "curve.png", curve)
     summary = {
         "scenario": scenario.model_dump(mode="json"),
         "test": scenario.test.type,
@@ -168,15 +195,7 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         "steps": simulation.step,
         "time_step": simulation.time_step,
         "critical_time_step": simulation.critical_time_step(),
-        "loading_time": setup.loading_time,
-        "strain_rate": abs(scenario.test.strain) / setup.loading_time,
-        "final_strain": float(curve[-1, 1]),
-        "final_stress": float(curve[-1, 2]),
-        "young_modulus": young,
-        "poisson_ratio": poisson,
-        "young_modulus_relative_error": young / material.young_modulus - 1.0,
-        "poisson_ratio_error": poisson - material.poisson_ratio,
-        "fitted_from_strain": prepared.fit_from_strain,
+        **setup.results(curve, simulation.time_step),
         "snapshots": loop["written"],
         "wall_time_s": wall,
         "element_updates_per_s": state.elements * simulation.step / wall if wall > 0 else None,
@@ -186,9 +205,19 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
     return summary
 
 
+def headline(summary: dict) -> str:
+    """The one-line result of a run, as its setup words it."""
+    if summary["test"] == "wave":
+        from mesolab.fem.wave import BarWave as kind
+    elif summary["test"] == "cantilever":
+        from mesolab.fem.cantilever import Cantilever as kind
+    else:
+        from mesolab.fem.setups import UniaxialExtension as kind
+    return kind.headline(summary)
+
+
 def _csv_rows(rows):
-    return [(int(step), float(strain), float(stress), float(lateral))
-            for step, strain, stress, lateral in rows]
+    return [(int(row[0]), *(float(value) for value in row[1:])) for row in rows]
 
 
 def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,

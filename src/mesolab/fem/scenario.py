@@ -1,14 +1,23 @@
 """FEM scenario files: the ``[mesh]``, ``[material]``, ``[test]`` and ``[run]`` tables (SI).
 
 ``[mesh]`` maps onto :func:`mesolab.fem.box_mesh` (or :func:`mesolab.fem.read_mesh` with
-``file``), ``[material]`` and ``[test]`` onto :func:`mesolab.fem.setups.uniaxial_extension`,
+``file``); ``[material]`` and ``[test]`` onto the setup that ``test.type`` names:
+
+* ``"uniaxial_extension"`` (default): :func:`mesolab.fem.setups.uniaxial_extension`
+  (Fig. B.5), keys ``strain``, ``strain_rate``, ``ramp_fraction``, ``gravity``;
+* ``"wave"``: :func:`mesolab.fem.wave.bar_wave`, keys ``pulse_stress``,
+  ``pulse_duration``, ``far_end``, ``stations``, ``duration``;
+* ``"cantilever"``: :func:`mesolab.fem.cantilever.cantilever`, keys ``gravity``,
+  ``periods``;
+
 ``[run]`` onto the time step, the damping of :class:`mesolab.fem.CentralDifference` and
-what is recorded. Every bad value is a one-line :class:`InputError` naming its key.
+what is recorded. A key of another test type is refused like any unknown key. Every bad
+value is a one-line :class:`InputError` naming its key.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
@@ -57,8 +66,14 @@ class MaterialTable(Strict):
     density: float = Field(gt=0, allow_inf_nan=False)
 
 
+def _three_numbers(value):
+    if len(value) != 3:
+        raise ValueError("must be 3 numbers in m/s^2")
+    return value
+
+
 class SetupTable(Strict):
-    """``[test]``: the loading (only ``uniaxial_extension``, Fig. B.5, so far)."""
+    """``[test]`` of ``type = "uniaxial_extension"`` (Fig. B.5, the default)."""
 
     type: Literal["uniaxial_extension"] = "uniaxial_extension"
     strain: float = Field(default=1e-3, ge=-0.05, le=0.05)
@@ -73,12 +88,56 @@ class SetupTable(Strict):
             raise ValueError("must be nonzero")
         return value
 
-    @field_validator("gravity")
+    _vector = field_validator("gravity")(_three_numbers)
+
+
+class WaveTable(Strict):
+    """``[test]`` of ``type = "wave"``: a sin^2 stress pulse along a bar
+    (:func:`mesolab.fem.wave.bar_wave`)."""
+
+    type: Literal["wave"]
+    #: peak axial stress at the struck end [Pa]; < 0 is a blow (compression)
+    pulse_stress: float = Field(default=-1e6, allow_inf_nan=False)
+    #: pulse duration T [s]; default: the pulse spans a fifth of the bar
+    pulse_duration: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    far_end: Literal["free", "fixed"] = "free"
+    #: station positions, fractions of the length from the struck end
+    stations: list[float] = Field(default_factory=lambda: [0.25, 0.5, 0.75],
+                                  min_length=1, max_length=20)
+    #: run time [s]; default 2 L / c_0 + T
+    duration: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+
+    @field_validator("pulse_stress")
     @classmethod
-    def _vector(cls, value):
-        if len(value) != 3:
-            raise ValueError("must be 3 numbers in m/s^2")
+    def _nonzero(cls, value):
+        if value == 0:
+            raise ValueError("must be nonzero")
         return value
+
+    @field_validator("stations")
+    @classmethod
+    def _fractions(cls, value):
+        if not all(0 < fraction < 1 for fraction in value):
+            raise ValueError("must be fractions of the length in (0, 1)")
+        return value
+
+
+class CantileverTable(Strict):
+    """``[test]`` of ``type = "cantilever"``: a clamped beam sagging under gravity
+    (:func:`mesolab.fem.cantilever.cantilever`)."""
+
+    type: Literal["cantilever"]
+    gravity: list[float] = Field(default_factory=lambda: [0.0, 0.0, -9.81])
+    #: run time in periods of the first bending mode
+    periods: float = Field(default=2.0, gt=0, le=1000)
+
+    _vector = field_validator("gravity")(_three_numbers)
+
+
+#: the ``[test]`` table of each test type
+SETUP_TABLES = {"uniaxial_extension": SetupTable, "wave": WaveTable,
+                "cantilever": CantileverTable}
+TestTable = Annotated[SetupTable | WaveTable | CantileverTable, Field(discriminator="type")]
 
 
 class RunTable(Strict):
@@ -87,8 +146,10 @@ class RunTable(Strict):
     time_step: float | None = Field(default=None, gt=0, allow_inf_nan=False)
     #: fraction of the (already conservative) critical time step when time_step is not given
     safety: float = Field(default=0.8, gt=0, le=1)
-    local_damping: float = Field(default=0.3, ge=0, lt=1)
-    mass_damping: float = Field(default=0.0, ge=0, allow_inf_nan=False)
+    #: Cundall's beta; default: 0.3 for uniaxial_extension, 0 for wave and cantilever
+    local_damping: float | None = Field(default=None, ge=0, lt=1)
+    #: alpha [1/s]; default: 0, for the cantilever 2 omega_1 (first mode critical)
+    mass_damping: float | None = Field(default=None, ge=0, allow_inf_nan=False)
     record_every: int | None = Field(default=None, ge=1)
     #: VTU snapshots, evenly spaced from step 0 to the last
     snapshots: int = Field(default=3, ge=0, le=1000)
@@ -101,7 +162,7 @@ class Scenario(Strict):
 
     mesh: MeshTable
     material: MaterialTable
-    test: SetupTable = Field(default_factory=SetupTable)
+    test: TestTable = Field(default_factory=SetupTable)
     run: RunTable = Field(default_factory=RunTable)
 
 
@@ -119,6 +180,17 @@ def load(data: dict) -> Scenario:
     mesh.check_source()
     tables = {"mesh": mesh,
               "material": validate(MaterialTable, data["material"], prefix="material"),
-              "test": validate(SetupTable, data.get("test"), prefix="test"),
+              "test": _test_table(data.get("test")),
               "run": validate(RunTable, data.get("run"), prefix="run")}
     return Scenario(**tables)
+
+
+def _test_table(data):
+    """The ``[test]`` table, validated against the schema of its ``type``."""
+    if isinstance(data, dict) and "type" in data:
+        kind = data["type"]
+        if kind not in SETUP_TABLES:
+            raise InputError(f"test.type must be one of {', '.join(map(repr, SETUP_TABLES))} "
+                             f"(got {kind!r})")
+        return validate(SETUP_TABLES[kind], data, prefix="test")
+    return validate(SetupTable, data, prefix="test")

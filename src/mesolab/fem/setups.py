@@ -1,4 +1,12 @@
-"""Test setups of the FEM package: the beam in uniaxial extension of Fig. B.5.
+"""Test setups of the FEM package: the beam in uniaxial extension of Fig. B.5, and the
+helpers the other setups share (:mod:`.wave`: a stress pulse along a bar;
+:mod:`.cantilever`: a beam bending under its own weight).
+
+Every setup object offers what :mod:`.runner` needs: ``state``, ``engines``,
+``duration`` [s], ``header`` (the curve.csv columns after ``step``), ``records`` (the
+default number of curve rows), ``record(simulation)``
+(one curve row), ``results(curve, time_step)`` (its summary.json entries),
+``plot(path, curve)`` and ``headline(summary)`` (the command line's one-line report).
 
 The beam lies along x. Its end face ``x = min`` is held axially only (u_x = 0), one of
 its nodes is pinned (all components) and a second node of the face, on the same z,
@@ -58,6 +66,52 @@ class UniaxialExtension:
     velocity: float
     loading_time: float
     ramp_time: float
+    strain: float
+    fit_from_strain: float
+
+    header = ("strain", "stress", "lateral_strain")
+    #: default number of curve rows
+    records = 200
+
+    @property
+    def duration(self) -> float:
+        """Run time [s]: the loading time."""
+        return self.loading_time
+
+    def record(self, simulation) -> tuple[float, float, float]:
+        """One curve row after ``step``: :meth:`measure` of the state now."""
+        return self.measure()
+
+    def results(self, curve: np.ndarray, time_step: float) -> dict:
+        """Final point and fitted E, nu of a recorded ``step,strain,stress,lateral`` curve."""
+        curve = np.asarray(curve, dtype=np.float64).reshape(-1, 4)
+        young, poisson = fit_elastic(curve, self.fit_from_strain)
+        state = self.state
+        return {
+            "loading_time": self.loading_time,
+            "strain_rate": abs(self.strain) / self.loading_time,
+            "final_strain": float(curve[-1, 1]),
+            "final_stress": float(curve[-1, 2]),
+            "young_modulus": young,
+            "poisson_ratio": poisson,
+            "young_modulus_relative_error": young / state.young_modulus - 1.0,
+            "poisson_ratio_error": poisson - state.poisson_ratio,
+            "fitted_from_strain": self.fit_from_strain,
+        }
+
+    def plot(self, path, curve: np.ndarray) -> None:
+        """The stress-strain curve (``curve.png``)."""
+        from mesolab.record.plots import plot_curve
+
+        curve = np.asarray(curve, dtype=np.float64).reshape(-1, 4)
+        plot_curve(path, curve[:, 1], curve[:, 2],
+                   title=f"uniaxial extension, {self.state.elements} tetrahedra")
+
+    @staticmethod
+    def headline(summary: dict) -> str:
+        """One line for the command line."""
+        return (f"E = {summary['young_modulus']:.6g} Pa, "
+                f"nu = {summary['poisson_ratio']:.4f}")
 
     def measure(self, state: ElasticState | None = None) -> tuple[float, float, float]:
         """(axial strain, axial stress [Pa], lateral strain) of the beam now.
@@ -113,15 +167,7 @@ def uniaxial_extension(mesh: TetraMesh, young_modulus: float, poisson_ratio: flo
         raise InputError(f"test.ramp_fraction must be in [0, 1) (got {ramp_fraction!r})")
     state = elastic_state(mesh, young_modulus, poisson_ratio, density)
     x = state.initial_position
-    low, high = x.min(axis=0), x.max(axis=0)
-    tolerance = 1e-9 * float(np.max(high - low))
-    faces = [(np.flatnonzero(np.abs(x[:, axis] - low[axis]) <= tolerance),
-              np.flatnonzero(np.abs(x[:, axis] - high[axis]) <= tolerance)) for axis in range(3)]
-    for axis, pair in enumerate(faces):
-        for side, nodes in zip(("min", "max"), pair, strict=True):
-            if nodes.size < 3:
-                raise InputError(f"mesh has only {nodes.size} nodes on its face "
-                                 f"{'xyz'[axis]} = {side}; uniaxial_extension needs a prism")
+    low, high, tolerance, faces = prism_faces(state, "uniaxial_extension")
     length = float(high[0] - low[0])
     held, pulled = faces[0]
     # pin the face's node of smallest y + z (a corner of a box); hold in z the node of
@@ -149,6 +195,9 @@ def uniaxial_extension(mesh: TetraMesh, young_modulus: float, poisson_ratio: flo
     target = np.zeros((state.nodes, 3))
     target[pulled, 0] = velocity
     ramp_time = ramp_fraction * loading_time
+    # the ramp covers the strain fraction f / (2 - f); fit past it, and past 1/4
+    ramp_strain = ramp_fraction / (2.0 - ramp_fraction)
+    fit_from = strain * min(0.9, max(0.25, 2.0 * ramp_strain))
     engines = [InternalForce()]
     if gravity is not None and np.any(np.asarray(gravity, dtype=float) != 0):
         engines.append(Gravity(gravity))
@@ -157,7 +206,40 @@ def uniaxial_extension(mesh: TetraMesh, young_modulus: float, poisson_ratio: flo
     return UniaxialExtension(
         state=state, engines=engines, length=length, area=float(state.volume.sum()) / length,
         widths=(high - low)[1:], pulled=pulled, y_faces=faces[1], z_faces=faces[2],
-        velocity=velocity, loading_time=loading_time, ramp_time=ramp_time)
+        velocity=velocity, loading_time=loading_time, ramp_time=ramp_time, strain=float(strain),
+        fit_from_strain=float(fit_from))
+
+
+def prism_faces(state: ElasticState, setup: str):
+    """Bounding box (low, high (3,) [m]), a position tolerance [m] and the nodes on the
+    six faces ``[(x = min, x = max), (y...), (z...)]`` of a prism; InputError naming
+    ``setup`` if a face holds fewer than 3 nodes."""
+    x = state.initial_position
+    low, high = x.min(axis=0), x.max(axis=0)
+    tolerance = 1e-9 * float(np.max(high - low))
+    faces = [(np.flatnonzero(np.abs(x[:, axis] - low[axis]) <= tolerance),
+              np.flatnonzero(np.abs(x[:, axis] - high[axis]) <= tolerance)) for axis in range(3)]
+    for axis, pair in enumerate(faces):
+        for side, nodes in zip(("min", "max"), pair, strict=True):
+            if nodes.size < 3:
+                raise InputError(f"mesh has only {nodes.size} nodes on its face "
+                                 f"{'xyz'[axis]} = {side}; {setup} needs a prism")
+    return low, high, tolerance, faces
+
+
+def section_properties(state: ElasticState, length: float) -> tuple[float, float, float]:
+    """Area A [m^2] and second moments I_y = int z^2 dA, I_z = int y^2 dA [m^4] of a prism
+    along x, about its centroid, from the exact volume integrals of the tetrahedra
+    (``int_tet z^2 dV = V / 20 (sum z_a^2 + (sum z_a)^2)``) divided by the length."""
+    corners = state.initial_position[state.tetrahedra]          # (m, 4, 3)
+    volume = state.volume
+    total = float(volume.sum())
+    centroid = np.einsum("e,ei->i", volume, corners.mean(axis=1)) / total
+    relative = corners - centroid
+    second = volume[:, None] / 20.0 * ((relative**2).sum(axis=1) + relative.sum(axis=1) ** 2)
+    moments = second.sum(axis=0) / length                       # int x_i^2 dA per axis
+    return total / length, float(moments[2]), float(moments[1])
+
 
 
 def fit_elastic(curve: np.ndarray, after_strain: float) -> tuple[float, float]:

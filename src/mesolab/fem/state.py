@@ -202,3 +202,40 @@ def kinetic_energy(state: ElasticState, velocity: np.ndarray | None = None) -> f
     """1/2 sum_n m_n |v_n|^2 [J] (of ``velocity``, default the state's)."""
     velocity = state.velocity if velocity is None else velocity
     return 0.5 * float(np.einsum("n,ni,ni->", state.mass, velocity, velocity))
+
+
+def element_groups(groups, elements: int) -> tuple[np.ndarray, np.ndarray]:
+    """The CSR (``group_start`` (k + 1,) int64, ``group_element`` int32) of k element
+    groups given as sequences of element indices; InputError on an empty group or an
+    index outside 0..elements - 1."""
+    arrays = [np.asarray(group, dtype=np.int64).ravel() for group in groups]
+    for index, group in enumerate(arrays):
+        if group.size == 0:
+            raise InputError(f"element group {index} is empty")
+        if group.min() < 0 or group.max() >= elements:
+            raise InputError(f"element group {index} refers to elements outside 0..{elements - 1}")
+    group_start = np.zeros(len(arrays) + 1, np.int64)
+    np.cumsum([group.size for group in arrays], out=group_start[1:])
+    group_element = (np.concatenate(arrays) if arrays else np.zeros(0)).astype(np.int32)
+    return group_start, group_element
+
+
+def mean_axial_stress(state: ElasticState, group_start: np.ndarray,
+                      group_element: np.ndarray) -> np.ndarray:
+    """Volume-weighted mean sigma_xx [Pa] of each element group, shape (k,).
+
+    The groups are the CSR of :func:`element_groups` (each group gathers its own
+    elements in a fixed order, so the result does not depend on the thread count).
+    """
+    if group_start.dtype != np.int64 or group_element.dtype != np.int32:
+        raise InputError("element groups must come from element_groups (int64 starts, "
+                         "int32 elements)")
+    if group_start[-1] != len(group_element) or (len(group_element)
+                                                 and group_element.max() >= state.elements):
+        raise InputError("element groups do not match this state's elements")
+    result = np.empty(len(group_start) - 1)
+    lame_lambda, lame_mu = state.lame
+    _kernels.group_axial_stress(state.displacement, state.tetrahedra, state.gradient,
+                                state.volume, lame_lambda, lame_mu, group_start,
+                                group_element, result)
+    return result
