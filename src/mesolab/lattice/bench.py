@@ -1,8 +1,9 @@
 """``mesolab bench``: throughput figures for this machine.
 
 Lattice: beam + spring updates per second and bytes per beam (springs included), 2D
-and 3D, with 1 and all threads. With ``--all`` also DIC points per second and silo cell
-updates per second. The fuller study, with runs to failure and the projection of the
+and 3D, with 1 and all threads. With ``--all`` also DIC points per second, silo cell
+updates per second, DEM contact updates per second and FEM element updates per second
+(one thread each; ``benchmarks/bench_dem.py`` and ``bench_fem.py`` measure more). The fuller study, with runs to failure and the projection of the
 thesis's 1 mm 3D cube, is ``benchmarks/bench_lattice.py``.
 """
 
@@ -22,7 +23,7 @@ from mesolab.specimen.build import SpecimenConfig, build_specimen
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--all", action="store_true", help="also DIC and silo figures")
+    parser.add_argument("--all", action="store_true", help="also DIC, silo, DEM and FEM figures")
 
 
 def lattice_case(dimension: int, size, cell: float, dtype=np.float64, seed: int = 1):
@@ -85,6 +86,8 @@ def run(args) -> int:
     if getattr(args, "all", False):
         _dic_figure()
         _silo_figure()
+        _dem_figure()
+        _fem_figure()
     return 0
 
 
@@ -119,3 +122,70 @@ def _silo_figure() -> None:
     elapsed = time.perf_counter() - start
     cells = int(np.count_nonzero(silo.interior))
     print(f"silo voids: {cells * 2000 / elapsed / 1e6:,.1f} M cell updates/s (2D mass flow)")
+
+
+def _on_one_thread(measure):
+    """Run ``measure()`` on one thread (the DEM and FEM runs' fair single-core figure)."""
+    previous = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return measure()
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _dem_figure(steps: int = 200, count: int = 5000) -> None:
+    from mesolab.core import Simulation
+    from mesolab.dem import (
+        ContactLaw,
+        SphereState,
+        random_packing,
+        rebuild_contacts,
+        standard_engines,
+    )
+
+    # 5 000 spheres placed apart at 1 mm radius in a 4.1 cm box (solid fraction 0.31),
+    # then swollen by 5 %, so that each overlaps its nearest neighbours, moving randomly
+    rng = np.random.default_rng(1)
+    radius = np.full(count, 0.001)
+    upper = np.full(3, 0.040 * (count / 5000) ** (1 / 3) + 0.001)   # + room at the walls
+    position = random_packing(np.zeros(3), upper, radius, seed=1)
+    state = SphereState.from_spheres(position, 1.05 * radius, 2600.0,
+                                     box=(np.zeros(3), upper))
+    state.velocity = rng.normal(0.0, 0.05, position.shape)
+    law = ContactLaw(1.0e5, 4.0e4, friction_angle=30.0, damping_ratio=0.1)
+    rebuild_contacts(state, 1e-4)
+    simulation = Simulation(state, standard_engines(law, 1e-4, gravity=None), safety=0.3)
+
+    def measure():
+        simulation.run(5)                                 # compile outside the timing
+        start = time.perf_counter()
+        simulation.run(steps)
+        return time.perf_counter() - start
+
+    elapsed = _on_one_thread(measure)
+    pairs = state.pair.shape[0] + state.wall_contact.shape[0]
+    print(f"DEM: {pairs * steps / elapsed / 1e6:,.2f} M contact updates/s, "
+          f"{state.count * steps / elapsed / 1e6:,.2f} M sphere updates/s "
+          f"({state.count} spheres, {pairs} listed contacts, 1 thread)")
+
+
+def _fem_figure(steps: int = 200, cells: int = 10) -> None:
+    from mesolab.core import Simulation
+    from mesolab.fem import box_mesh
+    from mesolab.fem.setups import uniaxial_extension
+
+    setup = uniaxial_extension(box_mesh(0.4, 0.1, 0.1, (4 * cells, cells, cells), scheme="six"),
+                               30e9, 0.2, 2400.0, strain=1e-3)
+    simulation = Simulation(setup.state, setup.engines, safety=0.8)
+
+    def measure():
+        simulation.run(2)
+        start = time.perf_counter()
+        simulation.run(steps)
+        return time.perf_counter() - start
+
+    elapsed = _on_one_thread(measure)
+    elements = setup.state.elements
+    print(f"FEM: {elements * steps / elapsed / 1e6:,.2f} M tetrahedron updates/s "
+          f"({elements} linear tetrahedra, whole explicit step, 1 thread)")
