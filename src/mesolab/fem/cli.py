@@ -13,10 +13,15 @@ FEM runs use one thread unless ``--threads`` is given (:data:`NOTE` says why).
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 from mesolab.config import read_toml
+from mesolab.core.command import (
+    add_scenario_arguments,
+    output_folder,
+    quiet,
+    show_progress,
+    thread_count,
+)
 
 NOTE = ("note: FEM runs use 1 thread unless --threads N is given. A step is a few short "
         "parallel loops (one fork/join each); measured on 2 cores shared with other work, "
@@ -32,38 +37,22 @@ NOTE = ("note: FEM runs use 1 thread unless --threads N is given. A step is a fe
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``mesolab fem``."""
-    parser.epilog = NOTE
-    parser.add_argument("scenario", metavar="SCENARIO.toml",
-                        help="FEM scenario: [mesh], [material], [test], [run] tables (SI "
-                             "units); test.type: uniaxial_extension, wave, cantilever")
-    parser.add_argument("--out", metavar="DIR", default=None,
-                        help="result folder (default: fem-<scenario name>)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue the interrupted run in --out from its checkpoint.npz")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace results already in --out")
+    add_scenario_arguments(parser, "fem",
+                           "FEM scenario: [mesh], [material], [test], [run] tables (SI "
+                           "units); test.type: uniaxial_extension, wave, cantilever", NOTE)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; return the exit status (0 on success)."""
-    import numba
-
     from mesolab.fem.runner import headline, run_scenario
     from mesolab.fem.scenario import load
 
-    previous = numba.get_num_threads()
-    if getattr(args, "threads", None) is None:
-        # per-step parallel loops lose when a thread is descheduled (see NOTE)
-        numba.set_num_threads(1)
-    try:
+    with thread_count(args, one_by_default=True):
         scenario = load(read_toml(args.scenario))
-        out = Path(args.out) if args.out else Path(f"fem-{Path(args.scenario).stem}")
-        quiet = bool(getattr(args, "quiet", False))
-        summary = run_scenario(scenario, out, progress=not quiet and sys.stderr.isatty(),
+        out = output_folder(args, "fem")
+        summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))
-    finally:
-        numba.set_num_threads(previous)
-    if not quiet:
+    if not quiet(args):
         print(f"mesolab fem: {summary['test']} of {summary['elements']} tetrahedra in "
               f"{summary['steps']} steps: {headline(summary)}; results in {out}/")
     return 0

@@ -9,10 +9,15 @@ an existing result folder.
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 from mesolab.config import read_toml
+from mesolab.core.command import (
+    add_scenario_arguments,
+    output_folder,
+    quiet,
+    show_progress,
+    thread_count,
+)
 
 THREADS_NOTE = ("note: --threads N sets the threads of the silo kernels (lattice gas: every "
                 "phase; void automaton: the choice of sources, while the moves are serial); "
@@ -27,38 +32,24 @@ THREADS_NOTE = ("note: --threads N sets the threads of the silo kernels (lattice
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``mesolab silo``."""
-    parser.epilog = THREADS_NOTE
-    parser.add_argument("scenario", metavar="SCENARIO.toml",
-                        help="silo scenario: [silo], [automaton], [run] tables (SI units)")
-    parser.add_argument("--out", metavar="DIR", default=None,
-                        help="result folder (default: silo-<scenario name>)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue the interrupted run in --out from its checkpoint.npz")
-    parser.add_argument("--overwrite", action="store_true",
-                        help="replace results already in --out")
+    add_scenario_arguments(parser, "silo",
+                           "silo scenario: [silo], [automaton], [run] tables (SI units)",
+                           THREADS_NOTE)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the scenario; return the exit status (0 on success)."""
-    import numba
-
     from mesolab.silo.runner import run_scenario
     from mesolab.silo.scenario import load
 
-    previous = numba.get_num_threads()
-    if getattr(args, "threads", None) is None:
-        # fine-grained parallel loops (one fork/join per phase and step) lose badly when a
-        # thread is descheduled, so threads are opt-in for silo runs (see THREADS_NOTE)
-        numba.set_num_threads(1)
-    try:
+    # fine-grained parallel loops (one fork/join per phase and step) lose badly when a
+    # thread is descheduled, so threads are opt-in for silo runs (see THREADS_NOTE)
+    with thread_count(args, one_by_default=True):
         scenario = load(read_toml(args.scenario))
-        out = Path(args.out) if args.out else Path(f"silo-{Path(args.scenario).stem}")
-        quiet = bool(getattr(args, "quiet", False))
-        summary = run_scenario(scenario, out, progress=not quiet and sys.stderr.isatty(),
+        out = output_folder(args, "silo")
+        summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))
-    finally:
-        numba.set_num_threads(previous)
-    if not quiet:
+    if not quiet(args):
         print(f"mesolab silo: {summary['model']} run of {summary['steps']} steps, "
               f"{summary['discharged']} particles discharged; results in {out}/")
     return 0
