@@ -56,7 +56,7 @@ _DELEGATED = {
              "cellular automata for granular flow in silos"),
     "dem": ("mesolab.dem.cli", "add_arguments", "run",
             "sphere discrete element method (App. B): deposition, oedometric and triaxial "
-            "compression"),
+            "compression, bonded tension and bending"),
     "fem": ("mesolab.fem.cli", "add_arguments", "run",
             "explicit finite elements (App. B): tetrahedral beams in extension, waves, a "
             "cantilever"),
@@ -68,8 +68,9 @@ _DELEGATED = {
 def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
     parser.add_argument("--threads", type=int, default=None, metavar="N",
-                        help="number of compute threads (default: all cores, but 1 for silo "
-                             "and fem runs, see their help; at most the cores Numba sees)")
+                        help="number of compute threads (default: all cores, but 1 for silo, "
+                             "dem and fem runs, see their help; at most the cores Numba "
+                             "sees)")
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:

@@ -6,7 +6,10 @@
   :class:`ContactLaw`, :class:`Gravity`, :class:`WallMotion`, :class:`StressController`, :class:`NewtonIntegrator`;
 * :func:`find_pairs`, :func:`bond_pairs`, :func:`rebuild_contacts` (contact lists);
 * :func:`random_packing`: seeded loose packings;
-* :mod:`mesolab.dem.runner`: gravity deposition, oedometric and triaxial compression, run with
+* :mod:`mesolab.dem.tension`, :mod:`mesolab.dem.bending`: grips and the bond ledger of
+  a bonded specimen in tension, a bonded beam in three-point bending;
+* :mod:`mesolab.dem.runner`: gravity deposition, oedometric and triaxial compression,
+  tension and three-point bending of bonded specimens, run with
   ``mesolab dem SCENARIO.toml`` (:mod:`mesolab.dem.cli`).
 """
 

@@ -260,9 +260,8 @@ class StressController(Engine):
     def apply(self, state: SphereState, simulation) -> None:
         dt = simulation.time_step
         _kernels.wall_touching(state.wall_contact, state.wall_overlap, self._touching)
-        extent = state.box_extent()
         for wall in np.flatnonzero(self.servo):
-            area = float(np.prod(np.delete(extent, wall // 2)))
+            area = state.face_area(wall)
             stiffness = self.normal_stiffness * max(int(self._touching[wall]), 1)
             error = float(state.wall_force[wall]) - self.target[wall] * area
             speed = self.fraction * error / (stiffness * dt)

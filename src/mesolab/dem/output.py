@@ -29,9 +29,13 @@ def write_snapshot(path: Path, state: SphereState) -> None:
     os.replace(temporary, path)
 
 
+#: columns written as integers (counts and sphere numbers)
+INTEGER_COLUMNS = ("contacts", "broken_bonds", "sphere_i", "sphere_j")
+
+
 def write_rows(path: Path, header: tuple[str, ...], rows: np.ndarray) -> None:
     """A CSV table with every float written exactly (17 significant digits)."""
-    formatted = [[str(int(value)) if column == 0 or header[column] == "contacts"
+    formatted = [[str(int(value)) if column == 0 or header[column] in INTEGER_COLUMNS
                   else repr(float(value)) for column, value in enumerate(row)] for row in rows]
     write_csv(path, header, formatted)
 

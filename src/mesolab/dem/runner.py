@@ -10,10 +10,17 @@ Outputs in the result folder:
                          (the top wall's stress in Pa, strain from its travel);
                          triaxial: ``step,axial_strain,deviator_stress,
                          volumetric_strain,lateral_stress,kinetic_energy,contacts``
-                         (Pa; :mod:`mesolab.dem.triaxial`)
-``settling.csv``         oedometric, triaxial: the settling phase (deposition curve)
-``consolidation.csv``    triaxial: ``step,lateral_stress,axial_stress,largest_error,
-                         kinetic_energy,contacts`` of the isotropic consolidation
+                         (Pa; :mod:`mesolab.dem.triaxial`);
+                         tension: ``step,strain,stress,broken_bonds,kinetic_energy``
+                         (grip stress in Pa; :mod:`mesolab.dem.tension`);
+                         bending: ``step,deflection,force,broken_bonds,
+                         kinetic_energy`` (m, N; :mod:`mesolab.dem.bending`)
+``settling.csv``         every test but deposition: the settling phase
+``consolidation.csv``    triaxial, tension, bending: ``step,lateral_stress,axial_stress,
+                         largest_error,kinetic_energy,contacts`` of the isotropic
+                         consolidation
+``broken.csv``           tension, bending: ``step,sphere_i,sphere_j,x,y,z`` of each broken bond
+                         (the record's step, the midpoint of its spheres in m)
 ``curve.png``            the curve above
 ``spheres_NNNNNN.vtu``   snapshots (radius, velocity, force magnitude per sphere)
 ``checkpoint.npz``       while unfinished: what ``--resume`` continues from
@@ -33,11 +40,11 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.core import Every, Recorder, Simulation, checkpoint
-from mesolab.dem import output, triaxial
+from mesolab.dem import bending, output, tension, triaxial
 from mesolab.dem.contacts import bond_pairs
 from mesolab.dem.engines import ContactLaw, StressController, WallMotion, standard_engines
 from mesolab.dem.packing import draw_radii, random_packing
-from mesolab.dem.scenario import Scenario
+from mesolab.dem.scenario import BONDED, Scenario
 from mesolab.dem.state import SphereState
 from mesolab.errors import InputError
 from mesolab.record.files import write_json
@@ -60,6 +67,7 @@ class Prepared:
     margin: float
     law: ContactLaw
     controller: StressController | None = None
+    grips: tension.Grips | None = None
 
     @property
     def total_steps(self) -> int:
@@ -91,7 +99,7 @@ def prepare(scenario: Scenario) -> Prepared:
     test = scenario.test
     controller = None
     walls = WallMotion()
-    if test.type == "triaxial":
+    if test.type in ("triaxial", *BONDED):
         height = float(state.box_extent()[2])
         speed = (test.servo_max_velocity if test.servo_max_velocity is not None
                  else 10.0 * test.strain_rate * height)
@@ -101,6 +109,13 @@ def prepare(scenario: Scenario) -> Prepared:
                                local_damping=scenario.run.local_damping, walls=walls)
     simulation = Simulation(state, engines, time_step=scenario.run.time_step,
                             safety=scenario.run.safety)
+    if test.type in BONDED:
+        if not 2.0 * test.grip_layer < float(state.box_extent()[2]):
+            raise InputError(f"test.grip_layer must be > 0 m and below half the specimen "
+                             f"height {0.5 * float(state.box_extent()[2]):.6g} m (got "
+                             f"{test.grip_layer})")
+        controller.max_velocity = tension.servo_speed(scenario, float(state.radius.min()),
+                                                      simulation.time_step)
     critical = simulation.critical_time_step()
     if simulation.time_step > critical:
         raise InputError(f"run.time_step {simulation.time_step} s exceeds the critical time "
@@ -145,7 +160,17 @@ def start_compression(prepared: Prepared, scenario: Scenario) -> tuple[float, in
 
 COLUMNS = {"settling": len(SETTLING_HEADER), "curve": len(CURVE_HEADER),
            "consolidation": len(triaxial.CONSOLIDATION_HEADER),
-           "triaxial": len(triaxial.CURVE_HEADER)}
+           "triaxial": len(triaxial.CURVE_HEADER), "tension": len(tension.CURVE_HEADER),
+           "broken": len(tension.BROKEN_HEADER)}
+CURVE_TABLE = {"triaxial": "triaxial", "tension": "tension", "three_point_bending": "tension"}
+CURVE_HEADERS = {"tension": tension.CURVE_HEADER, "three_point_bending": bending.CURVE_HEADER}
+START = {"tension": tension.start, "three_point_bending": bending.start}
+ROW = {"tension": tension.curve_row, "three_point_bending": bending.curve_row}
+
+
+def consolidation_pressure(test) -> float | None:
+    """The isotropic pressure [Pa] of the consolidation phase (triaxial, tension)."""
+    return test.confining_pressure if test.type == "triaxial" else test.consolidation_pressure
 
 
 def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,
@@ -160,16 +185,17 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
     kind = test.type
     every = scenario.run.record_every
     total = prepared.total_steps
-    if kind == "triaxial":       # shearing starts when consolidation ends: planned then
+    pressure = consolidation_pressure(test)
+    if kind in ("triaxial", *BONDED):    # loading starts when consolidation ends
         planned = [0, prepared.settle_steps]
     else:
         spacing = np.linspace(0, total, scenario.run.snapshots + 2)
         planned = sorted({int(round(step)) for step in spacing})
     loop = {"phase": "settle", "height0": None, "volume0": None, "bonds": 0, "written": [],
-            "wall": 0.0, "snapshot_steps": planned, "end": total, "streak": 0,
+            "wall": 0.0, "snapshot_steps": planned, "end": total, "streak": 0, "gripped": None,
             "consolidation": None}
     rows = {name: [] for name in COLUMNS}
-    curve_name = "triaxial" if kind == "triaxial" else "curve"
+    curve_name = CURVE_TABLE.get(kind, "curve")
 
     def snapshot(sim: Simulation) -> None:
         name = f"spheres_{sim.step:06d}.vtu"
@@ -181,13 +207,16 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         if loop["phase"] == "settle":
             rows["settling"].append(_settling_row(sim))
         elif loop["phase"] == "consolidate":
-            row = triaxial.consolidation_row(sim, test.confining_pressure)
+            row = triaxial.consolidation_row(sim, pressure)
             rows["consolidation"].append(row)
             # counted here, inside the step, so a checkpoint holds it
             loop["streak"] = loop["streak"] + 1 if row[3] <= test.consolidation_tolerance \
                 else 0
         elif kind == "triaxial":
             rows["triaxial"].append(triaxial.curve_row(sim, loop["height0"], loop["volume0"]))
+        elif kind in BONDED:
+            rows["tension"].append(ROW[kind](sim, prepared.grips, loop["bonds"]))
+            rows["broken"].extend(prepared.grips.newly_broken(sim.state, sim.step).tolist())
         else:
             rows["curve"].append(_curve_row(sim, loop["height0"]))
 
@@ -199,16 +228,22 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
             output.write_rows(out / "curve.csv", SETTLING_HEADER, table("settling"))
             return
         output.write_rows(out / "settling.csv", SETTLING_HEADER, table("settling"))
-        if kind == "triaxial":
+        if kind in ("triaxial", *BONDED):
             output.write_rows(out / "consolidation.csv", triaxial.CONSOLIDATION_HEADER,
                               table("consolidation"))
+        if kind == "triaxial":
             output.write_rows(out / "curve.csv", triaxial.CURVE_HEADER, table("triaxial"))
+        elif kind in BONDED:
+            output.write_rows(out / "curve.csv", CURVE_HEADERS[kind], table("tension"))
+            output.write_rows(out / "broken.csv", tension.BROKEN_HEADER, table("broken"))
         else:
             output.write_rows(out / "curve.csv", CURVE_HEADER, table("curve"))
 
     def save() -> None:
         arrays = {**{f"sim.{k}": v for k, v in simulation.arrays().items()},
                   **{f"rows.{name}": table(name) for name in COLUMNS}}
+        if prepared.grips is not None:
+            arrays.update({f"grips.{k}": v for k, v in prepared.grips.arrays().items()})
         checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
                                       "model": "dem", "loop": loop})
         write_tables()
@@ -222,9 +257,12 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         for name in COLUMNS:
             rows[name] = arrays[f"rows.{name}"].tolist()
         loop.update(meta["loop"])
-        if kind == "triaxial" and loop["phase"] != "settle":
+        if kind in ("triaxial", *BONDED) and loop["phase"] != "settle":
             friction = triaxial.friction_angles(scenario)
             prepared.law.friction_angle = friction[0 if loop["phase"] == "consolidate" else 1]
+        if kind in BONDED and loop["phase"] == "shear":
+            prepared.grips = tension.Grips.from_arrays(
+                {k[6:]: v for k, v in arrays.items() if k.startswith("grips.")})
     else:
         snapshot(simulation)
         rows["settling"].append(_settling_row(simulation))
@@ -245,11 +283,10 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
                 loop["height0"], loop["bonds"] = start_compression(prepared, scenario)
                 rows["curve"].append(_curve_row(simulation, loop["height0"]))
                 loop["phase"] = "compress"
-            elif kind == "triaxial":
+            elif kind in ("triaxial", *BONDED):
                 triaxial.start_consolidation(state, prepared.law, prepared.controller,
-                                             scenario)
-                rows["consolidation"].append(
-                    triaxial.consolidation_row(simulation, test.confining_pressure))
+                                             scenario, pressure)
+                rows["consolidation"].append(triaxial.consolidation_row(simulation, pressure))
                 loop["phase"] = "consolidate"
         if loop["phase"] == "consolidate":
             limit = prepared.settle_steps + test.consolidation_steps
@@ -261,15 +298,25 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
                 "wall_stresses": triaxial.wall_stresses(state).tolist(),
                 "solid_fraction": float(np.sum(4.0 / 3.0 * np.pi * state.radius**3))
                 / triaxial.box_volume(state)}
-            loop["height0"], loop["volume0"] = triaxial.start_shear(
-                state, prepared.law, prepared.controller, scenario)
+            if kind in BONDED:
+                prepared.grips, loop["bonds"] = START[kind](
+                    state, prepared.law, prepared.controller, scenario, prepared.margin)
+                loop["height0"] = prepared.grips.length
+                loop["gripped"] = [int(prepared.grips.bottom.size),
+                                   int(prepared.grips.top.size)]
+            else:
+                loop["height0"], loop["volume0"] = triaxial.start_shear(
+                    state, prepared.law, prepared.controller, scenario)
             loop["end"] = simulation.step + prepared.compression_steps
             spacing = np.linspace(simulation.step, loop["end"], scenario.run.snapshots + 2)
             loop["snapshot_steps"] = sorted({*loop["snapshot_steps"],
                                              *(int(round(step)) for step in spacing)})
             snapshot(simulation)
-            rows["triaxial"].append(triaxial.curve_row(simulation, loop["height0"],
-                                                       loop["volume0"]))
+            if kind in BONDED:
+                rows["tension"].append(ROW[kind](simulation, prepared.grips, loop["bonds"]))
+            else:
+                rows["triaxial"].append(triaxial.curve_row(simulation, loop["height0"],
+                                                           loop["volume0"]))
             loop["phase"] = "shear"
         simulation.run(loop["end"] - simulation.step, progress=progress, between=between,
                        check_every=every)
@@ -278,10 +325,29 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         record(simulation)
     write_tables()
     summary = summarise(scenario, prepared, loop, table(curve_name), table("settling"))
+    if kind in BONDED:
+        summary.update({"bonds_broken": summary["bonds_made"] - summary["bonds_intact"],
+                        "gripped_spheres": loop["gripped"]})
+    if kind == "tension":
+        summary.update({"cross_section": prepared.grips.area,
+                        **tension.summarise(table("tension"), table("broken"),
+                                            2.0 * float(np.mean(state.radius)))})
+    elif kind == "three_point_bending":
+        summary.update(bending.summarise(table("tension"), table("broken"),
+                                         state.wall_position[0::2], state.wall_position[1::2],
+                                         prepared.grips.length))
     if kind == "oedometric_compression":
         plot_curve(out / "curve.png", table("curve")[:, 1], table("curve")[:, 2],
                    title=f"oedometric compression, {state.count} spheres",
                    ylabel="top wall stress [kPa]", scale=1e-3)
+    elif kind == "tension":
+        plot_curve(out / "curve.png", table("tension")[:, 1], table("tension")[:, 2],
+                   title=f"tension of a bonded specimen, {state.count} spheres",
+                   ylabel="tensile stress [kPa]", scale=1e-3)
+    elif kind == "three_point_bending":
+        plot_curve(out / "curve.png", table("tension")[:, 1] * 1e3, table("tension")[:, 2],
+                   title=f"three-point bending of a bonded beam, {state.count} spheres",
+                   xlabel="deflection [mm]", ylabel="force [N]", scale=1.0)
     elif kind == "triaxial":
         plot_curve(out / "curve.png", table("triaxial")[:, 1], table("triaxial")[:, 2],
                    title=f"triaxial compression at {test.confining_pressure:.4g} Pa, "
@@ -327,6 +393,10 @@ def summarise(scenario: Scenario, prepared: Prepared, loop: dict, curve: np.ndar
         summary.update({"initial_height": loop["height0"],
                         "consolidation": loop["consolidation"],
                         **triaxial.summarise(curve)})
+    elif scenario.test.type in BONDED:
+        summary["consolidation"] = loop["consolidation"]
+        if scenario.test.type == "tension":
+            summary["initial_height"] = loop["height0"]
     elif len(curve):
         peak = int(np.argmax(curve[:, 2]))
         summary.update({"initial_height": loop["height0"],

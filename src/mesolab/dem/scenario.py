@@ -18,6 +18,8 @@ from mesolab.config import Strict, validate
 from mesolab.errors import InputError
 
 TABLES = ("packing", "material", "test", "run")
+#: tests on a specimen bonded after consolidation
+BONDED = ("tension", "three_point_bending")
 
 
 class PackingTable(Strict):
@@ -108,9 +110,22 @@ class LoadingTable(Strict):
     ``final_strain`` while the lateral walls keep the confinement. The servo removes
     ``servo_fraction`` of a wall's stress error per step at most
     ``servo_max_velocity`` [m/s] (default: the top wall's shearing speed x 10).
+    ``tension`` (Sect. 2.1, Figs. 2.3-2.4): after settling, the packing is consolidated
+    as for the triaxial test to ``consolidation_pressure`` [Pa], every pair within the
+    interaction range is bonded (stress-free, at rest), the walls are removed and the
+    spheres whose centres lie within ``grip_layer`` [m] of the bottom and of the top are
+    gripped: the bottom ones held, the top ones pulled up at ``strain_rate`` times the
+    specimen height until ``final_strain`` (:mod:`mesolab.dem.tension`); the servo's
+    default largest speed there is ``0.01 r_min / time_step``.
+    ``three_point_bending`` (Fig. B.4): as ``tension``, on a beam along x; the spheres
+    within ``grip_layer`` of the bottom and ``support_length`` [m] of either end are held
+    (supports), those within ``grip_layer`` of the top and ``support_length / 2`` of
+    mid-span are pushed down at ``strain_rate`` times the span until the deflection is
+    ``final_strain`` times the span (:mod:`mesolab.dem.bending`).
     """
 
-    type: Literal["gravity_deposition", "oedometric_compression", "triaxial"]
+    type: Literal["gravity_deposition", "oedometric_compression", "triaxial", "tension",
+                  "three_point_bending"]
     gravity: float = Field(default=9.81, ge=0)
     settle_steps: int = Field(default=10_000, ge=0)
     strain_rate: float | None = Field(default=None, gt=0)
@@ -122,6 +137,9 @@ class LoadingTable(Strict):
     consolidation_steps: int = Field(default=200_000, ge=1)
     servo_fraction: float = Field(default=0.2, gt=0, le=1)
     servo_max_velocity: float | None = Field(default=None, gt=0)
+    consolidation_pressure: float | None = Field(default=None, gt=0)
+    grip_layer: float | None = Field(default=None, gt=0)
+    support_length: float | None = Field(default=None, gt=0)
 
     @model_validator(mode="after")
     def _loading(self):
@@ -134,9 +152,17 @@ class LoadingTable(Strict):
         triaxial = self.type == "triaxial"
         if triaxial and self.confining_pressure is None:
             raise ValueError("confining_pressure is required for type 'triaxial'")
-        for key in ("confining_pressure", "consolidation_friction_angle",
-                    "servo_max_velocity"):
-            if not triaxial and getattr(self, key) is not None:
+        if not triaxial and self.confining_pressure is not None:
+            raise ValueError(f"confining_pressure does not apply to type {self.type!r}")
+        consolidated = self.type in ("triaxial", *BONDED)
+        for key in ("consolidation_friction_angle", "servo_max_velocity"):
+            if not consolidated and getattr(self, key) is not None:
+                raise ValueError(f"{key} does not apply to type {self.type!r}")
+        for key, types in (("consolidation_pressure", BONDED), ("grip_layer", BONDED),
+                           ("support_length", ("three_point_bending",))):
+            if self.type in types and getattr(self, key) is None:
+                raise ValueError(f"{key} is required for type {self.type!r}")
+            if self.type not in types and getattr(self, key) is not None:
                 raise ValueError(f"{key} does not apply to type {self.type!r}")
         return self
 
@@ -186,8 +212,11 @@ def load(data: dict) -> Scenario:
     material = validate(MaterialTable, data["material"], prefix="material")
     test = validate(LoadingTable, data["test"], prefix="test")
     run = validate(RunTable, data.get("run", {}), prefix="run")
-    if material.cohesive and test.type != "oedometric_compression":  # triaxial: granular
+    if material.cohesive and test.type not in ("oedometric_compression", *BONDED):
         raise InputError(f"material.tensile_strength/cohesion need test.type = "
-                         f"'oedometric_compression' (bonds are made after settling; got "
-                         f"{test.type!r})")
+                         f"'oedometric_compression', 'tension' or 'three_point_bending' "
+                         f"(bonds are made after settling; got {test.type!r})")
+    if test.type in BONDED and not material.tensile_strength > 0:
+        raise InputError(f"material.tensile_strength must be > 0 N for test.type = "
+                         f"{test.type!r} (got {material.tensile_strength})")
     return Scenario(packing=packing, material=material, test=test, run=run)

@@ -169,9 +169,14 @@ class SphereState(State):
 
     def wall_stress(self, wall: int) -> float:
         """Mean normal stress on ``wall`` [Pa]: its force over the box face it bounds."""
+        return float(self.wall_force[wall]) / self.face_area(wall)
+
+    def face_area(self, wall: int) -> float:
+        """Area of the box face that ``wall`` bounds [m^2] (the other two extents)."""
         extent = self.box_extent()
-        area = float(np.prod(np.delete(extent, wall // 2)))
-        return float(self.wall_force[wall]) / area
+        axis = wall // 2
+        low, high = (0, 1) if axis == 2 else ((0, 2) if axis == 1 else (1, 2))
+        return float(extent[low] * extent[high])
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy [J] (mid-step velocities)."""

@@ -69,13 +69,15 @@ def curve_row(simulation, height0: float, volume0: float) -> list[float]:
             state.active_contacts()]
 
 
-def start_consolidation(state: SphereState, law, controller, scenario) -> None:
-    """Top wall on the packing, the consolidation's contact friction, servo on."""
-    test = scenario.test
+def start_consolidation(state: SphereState, law, controller, scenario,
+                        pressure: float | None = None) -> None:
+    """Top wall on the packing, the consolidation's contact friction, servo on to
+    ``pressure`` [Pa] (default: the scenario's confining pressure)."""
     state.wall_position[TOP] = state.top()
     state.wall_velocity[:] = 0.0
     law.friction_angle = friction_angles(scenario)[0]
-    controller.hold(SERVO_CONSOLIDATION, test.confining_pressure)
+    controller.hold(SERVO_CONSOLIDATION, scenario.test.confining_pressure
+                    if pressure is None else pressure)
 
 
 def friction_angles(scenario) -> tuple[float, float]:

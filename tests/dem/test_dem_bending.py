@@ -1,0 +1,86 @@
+"""Three-point bending of a bonded sphere beam (App. B, Fig. B.4).
+
+The default test loads a small beam (150 spheres) in its elastic range only; the
+validation test breaks the example's beam (600 spheres, about 10 s) and checks where
+the crack starts. Numbers measured on the example's beam (seed 1; seeds 2 and 3 in the
+notes of :func:`test_crack_starts_at_the_bottom_of_mid_span`): peak 12.4 N at 3.2 mm
+deflection after 38 broken bonds, the first five broken bonds at 8 % of the depth and
+2.4 % of the span from mid-span, those broken by the peak 2.2 % of the span from it
+(median) and reaching 39 % of the depth; the force below 60 % of the peak 8 % of the
+peak deflection later.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tomllib
+
+from mesolab.dem.runner import run_scenario
+from mesolab.dem.scenario import load
+from mesolab.errors import InputError
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "dem" / "bending.toml"
+
+
+def beam(count=150, final_strain=0.02, **test):
+    """The example's beam scaled to ``count`` spheres (same loose solid fraction)."""
+    data = tomllib.loads(EXAMPLE.read_text())
+    scale = (count / data["packing"]["count"]) ** (1 / 3)
+    data["packing"].update(count=count, box=[side * scale for side in data["packing"]["box"]])
+    data["test"].update(final_strain=final_strain, **test)
+    data["run"]["snapshots"] = 0
+    return data
+
+
+def test_small_beam_is_linear_elastic_before_any_bond_breaks(tmp_path):
+    """Pushed to 2 % of the span the beam's bonds are linear springs: the force is
+    proportional to the deflection (within 3 % of the largest force)."""
+    summary = run_scenario(load(beam()), tmp_path)
+    assert (tmp_path / "curve.csv").read_text().splitlines()[0] == \
+        "step,deflection,force,broken_bonds,kinetic_energy"
+    curve = np.loadtxt(tmp_path / "curve.csv", delimiter=",", skiprows=1)
+    elastic = curve[(curve[:, 3] == 0) & (curve[:, 1] > 0)]
+    assert len(elastic) > 20 and elastic[-1, 1] > 0.01 * summary["span"]
+    assert summary["stiffness"] > 0 and summary["gripped_spheres"][1] >= 1
+    np.testing.assert_allclose(elastic[:, 2], summary["stiffness"] * elastic[:, 1],
+                               atol=0.03 * elastic[:, 2].max())
+    assert curve[0, 1] == 0.0 and curve[0, 2] == 0.0             # bonded at rest
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"support_length": None}, "^test: support_length is required"),
+    ({"support_length": 0.03}, "^test.support_length must be > 0 m and below a quarter"),
+])
+def test_bad_bending_input_names_its_key(tmp_path, change, message):
+    data = beam(count=60)
+    for key, value in change.items():
+        if value is None:
+            del data["test"][key]
+        else:
+            data["test"][key] = value
+    with pytest.raises(InputError, match=message):
+        run_scenario(load(data), tmp_path / "out")
+
+
+@pytest.mark.validation
+def test_crack_starts_at_the_bottom_of_mid_span(tmp_path):
+    """The bending moment is largest at mid-span, and its tension at the bottom: the
+    first bonds break there (in the lowest quarter of the depth, within 10 % of the
+    span of mid-span), the bonds broken up to the peak gather at mid-span (median
+    offset < 10 % of the span; spread evenly between the supports it would be 25 %)
+    and the crack has grown up from the bottom (90th percentile of their heights
+    > 25 % of the depth). Brittle: within half the peak deflection more the force is
+    below 60 % of the peak. Measured on seeds 1, 2, 3: first breaks at 8, 6, 2 % of
+    the depth and 2.4, 6.6, 1.4 % of the span from mid-span; crack offsets 2.2, 7.2,
+    3.9 %; reach 39, 51, 66 %; below 60 % after 8, 3, 42 % more deflection."""
+    summary = run_scenario(load(beam(count=600, final_strain=0.12)), tmp_path)
+    curve = np.loadtxt(tmp_path / "curve.csv", delimiter=",", skiprows=1)
+    assert summary["first_break_height"] < 0.25
+    assert summary["first_break_offset"] < 0.1
+    assert summary["crack_offset"] < 0.1 and summary["crack_reach"] > 0.25
+    peak = int(np.argmax(curve[:, 2]))
+    later = curve[(curve[:, 1] > curve[peak, 1]) & (curve[:, 1] < 1.5 * curve[peak, 1])]
+    assert later[:, 2].min() < 0.6 * summary["peak_force"]

@@ -1,0 +1,264 @@
+"""Uniaxial tension of a bonded sphere specimen (Sect. 2.1, Figs. 2.3-2.4): brittle
+fracture of Donzé-Hentz bonds that carry tension up to F_n^min.
+
+Two runs share one packing of 300 spheres (consolidated with frictionless contacts to
+10 kPa, bonded within 1.1 (r_i + r_j), gripped one diameter deep at both ends) and
+differ only in the bond strength F_n^min (0.5 N and 1 N); the cohesion (1 N) is high
+enough that no bond fails in shear (raising it to 1.5 N changed nothing in a trial
+run).
+
+Numbers measured on these runs (seed 1), against which the tolerances are set:
+964 bonds; peak 57.5 and 113.9 kPa (ratio 1.98) at strains 0.0147 and 0.0289, modulus
+4.22 and 4.24 MPa; no bond broken at half the peak stress, one at 90 %, five at the
+peak; below half the peak 0.22 and 0.03 peak strains past it, 3.0 and 0.7 % of it left
+at three peak strains; 98 and 92 % of the post-peak broken bonds within 1.5 diameters
+of their median height (5.7 and 6.7 mm, just above the bottom grip), interquartile
+spread 5.6 and 7.6 % of the height. Eight packings (seeds 1-5 of 300 spheres, 1-3 of
+600) set the brittleness and localisation bounds (see those tests).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import signal
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mesolab.cli import main as mesolab_main
+from mesolab.dem import runner, tension, triaxial
+from mesolab.dem.engines import NewtonIntegrator
+from mesolab.dem.runner import run_scenario
+from mesolab.dem.scenario import load
+from mesolab.errors import InputError
+
+STRENGTH = 0.5          # N, F_n^min of the base run
+
+
+def scenario_data(strength=STRENGTH, count=300, final_strain=0.045, seed=1, **test):
+    """A tension scenario as a table: a loose packing twice as tall as wide."""
+    side = (count * 4 / 3 * math.pi * 0.00125**3 / 0.23 / 2) ** (1 / 3)   # loose: 0.23
+    return {
+        "packing": {"box": [side, side, 2 * side], "count": count, "radius_min": 0.001,
+                    "radius_max": 0.0015, "seed": seed},
+        "material": {"density": 2600.0, "normal_stiffness": 1.0e4,
+                     "tangential_stiffness": 5.0e3, "friction_angle": 30.0,
+                     "damping_ratio": 0.1, "tensile_strength": strength, "cohesion": 1.0,
+                     "interaction_range": 1.1},
+        "test": {"type": "tension", "gravity": 0.0, "settle_steps": 0,
+                 "consolidation_pressure": 1.0e4, "consolidation_friction_angle": 0.0,
+                 "strain_rate": 0.5, "final_strain": final_strain, "grip_layer": 0.0025,
+                 **test},
+        "run": {"safety": 0.3, "local_damping": 0.3, "record_every": 50, "snapshots": 0},
+    }
+
+
+def pulled(strength=STRENGTH):
+    """(summary, curve rows, broken-bond rows) of the run with F_n^min ``strength``, pulled
+    to about three times its strain at peak."""
+    return _pulled(float(strength))
+
+
+@functools.cache
+def _pulled(strength):
+    out = Path(tempfile.mkdtemp(prefix="dem-tension-"))
+    final_strain = {STRENGTH: 0.045, 2 * STRENGTH: 0.09}[strength]
+    summary = run_scenario(load(scenario_data(strength, final_strain=final_strain)), out)
+    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+    broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
+    return summary, curve, broken
+
+
+def test_outputs_and_elastic_part_is_linear():
+    """Before the first bond breaks the specimen is a network of linear springs: stress
+    proportional to strain (within 3 % of the peak, the start-up wave included)."""
+    summary, curve, broken = pulled()
+    assert summary["bonds_made"] > 2 * summary["spheres"]          # >= 4 bonds a sphere
+    assert summary["bonds_broken"] == len(broken) > 0
+    assert curve[0, 1] == 0.0 and curve[0, 2] == 0.0 and curve[0, 3] == 0
+    elastic = curve[(curve[:, 3] == 0) & (curve[:, 1] > 0)]
+    assert len(elastic) > 20 and elastic[-1, 2] > 0.8 * summary["peak_stress"]
+    modulus = summary["young_modulus"]
+    assert modulus > 0
+    np.testing.assert_allclose(elastic[:, 2], modulus * elastic[:, 1],
+                               atol=0.03 * summary["peak_stress"])
+    slope, intercept = np.polyfit(elastic[:, 1], elastic[:, 2], 1)
+    assert abs(intercept) < 0.01 * summary["peak_stress"]
+    assert slope == pytest.approx(modulus, rel=0.01)
+
+
+def test_no_bond_breaks_before_the_peak_is_approached():
+    summary, curve, _ = pulled()
+    half = np.flatnonzero(curve[:, 2] >= 0.5 * summary["peak_stress"])[0]
+    assert curve[half, 3] == 0
+    near = np.flatnonzero(curve[:, 2] >= 0.9 * summary["peak_stress"])[0]
+    assert curve[near, 3] < 0.01 * summary["bonds_made"]
+    assert summary["broken_before_peak"] < 0.01 * summary["bonds_made"]
+
+
+@pytest.mark.parametrize("strength", [STRENGTH, 2 * STRENGTH])
+def test_failure_is_brittle(strength):
+    """Past the peak the stress falls below half of it within 0.3 peak strains and is
+    below 15 % of it at three peak strains: a crack runs through the section at once
+    (over 8 packings of 300 and 600 spheres: within 0.06-0.26 peak strains, and 1-10 %
+    left at the end; a few chains of bonded spheres that align with the pull delay the
+    last 20 %)."""
+    summary, curve, _ = pulled(strength)
+    peak = int(np.argmax(curve[:, 2]))
+    assert summary["strain_at_peak"] < 0.4 * curve[-1, 1]         # well past the peak
+    within = curve[(curve[:, 1] > curve[peak, 1]) &
+                   (curve[:, 1] <= 1.3 * curve[peak, 1])]
+    assert within[:, 2].min() < 0.5 * summary["peak_stress"]
+    assert curve[-1, 2] < 0.15 * summary["peak_stress"]
+
+
+def test_peak_stress_is_proportional_to_the_bond_strength():
+    """Same packing, F_n^min doubled: every bond force, hence the stress, scales with the
+    strain until the first bond breaks, so the peak doubles in the quasi-static limit.
+    The strain rate is the same, so the stronger run loads twice as long and its
+    dashpot and inertia stresses are relatively half as large: 10 % covers that (runs:
+    1.94). The modulus is the packing's and stays the same."""
+    low, _, _ = pulled(STRENGTH)
+    high, _, _ = pulled(2 * STRENGTH)
+    assert low["bonds_made"] == high["bonds_made"]                 # the same packing
+    assert high["peak_stress"] / low["peak_stress"] == pytest.approx(2.0, rel=0.1)
+    assert high["strain_at_peak"] / low["strain_at_peak"] == pytest.approx(2.0, rel=0.1)
+    assert high["young_modulus"] == pytest.approx(low["young_modulus"], rel=0.02)
+
+
+def test_broken_bonds_localise_in_a_band():
+    """At least half the post-peak broken bonds lie in a band three diameters wide and
+    their interquartile spread is < 20 % of the height (8 packings: 57-98 % and
+    6-17 %); spread uniformly over the free height (about 11 diameters) at most 28 %
+    would lie in the band and the spread would be 42 % of the height."""
+    for strength in (STRENGTH, 2 * STRENGTH):
+        summary, curve, broken = pulled(strength)
+        late = broken[broken[:, 0] > curve[np.argmax(curve[:, 2]), 0]]
+        assert len(late) >= 10
+        assert summary["crack_band_share"] >= 0.5
+        assert summary["crack_spread"] < 0.2 * summary["initial_height"]
+        grip = summary["scenario"]["test"]["grip_layer"]
+        assert grip < summary["crack_height"] < summary["initial_height"] - grip
+
+
+def consolidated(count=150):
+    """A consolidated, bonded, gripped specimen built through the runner's phases."""
+    scenario = load(scenario_data(count=count))
+    prepared = runner.prepare(scenario)
+    simulation, pressure = prepared.simulation, scenario.test.consolidation_pressure
+    triaxial.start_consolidation(simulation.state, prepared.law, prepared.controller,
+                                 scenario, pressure)
+    simulation.run(100_000, stop=lambda sim: triaxial.largest_error(sim.state, pressure)
+                   < 0.01, check_every=100)
+    grips, bonds = tension.start(simulation.state, prepared.law, prepared.controller,
+                                 scenario, prepared.margin)
+    return scenario, simulation, grips, bonds
+
+
+def test_bonded_specimen_starts_at_rest_and_unloads_along_its_loading_line():
+    """Bonded where it stands, the specimen carries no force; pulled to a third of its
+    peak strain and pushed back, it retraces its loading line (the bonds are linear
+    springs; only the dashpots' rate term, reversed with the velocity, separates the
+    two branches: < 3 % of the largest stress, measured 1.7 %) and returns to zero
+    stress (measured 3e-5 of the largest)."""
+    scenario, simulation, grips, bonds = consolidated()
+    state = simulation.state
+    speed = scenario.test.strain_rate * grips.length
+    grips.pull(state, 0.0)
+    simulation.run(1)
+    assert np.abs(state.force).max() == 0.0 and state.kinetic_energy() == 0.0
+    chunks = int(round(0.004 / (25 * scenario.test.strain_rate * simulation.time_step)))
+    rows = []
+    for direction in (1.0, -1.0):
+        grips.pull(state, direction * speed)
+        for _ in range(chunks):
+            simulation.run(25)
+            rows.append((grips.strain(state), grips.stress(state)))
+    rows = np.array(rows)
+    loading, unloading = rows[:chunks], rows[chunks:]
+    assert int(state.bonded.sum()) == bonds                        # nothing broke
+    largest = loading[:, 1].max()
+    assert largest > 0 and loading[-1, 0] == pytest.approx(0.004, rel=0.02)
+    back = np.interp(unloading[:, 0], loading[:, 0], loading[:, 1])
+    inside = unloading[:, 0] > loading[0, 0]
+    np.testing.assert_allclose(unloading[inside, 1], back[inside], atol=0.03 * largest)
+    assert abs(unloading[-1, 0]) < 1e-6 and abs(unloading[-1, 1]) < 0.005 * largest
+
+
+def text(data) -> str:
+    return "".join(f"[{table}]\n" + "".join(f"{key} = {json.dumps(value)}\n"
+                                            for key, value in fields.items()
+                                            if value is not None)
+                   for table, fields in data.items())
+
+
+@pytest.mark.parametrize("kind", ["tension", "three_point_bending"])
+def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, kind):
+    if kind == "tension":
+        data = scenario_data(count=60, final_strain=0.02)
+    else:
+        from test_dem_bending import beam
+
+        data = beam(count=100, final_strain=0.08)
+    path = tmp_path / "tension.toml"
+    path.write_text(text(data))
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert mesolab_main(["dem", str(path), "--out", str(whole), "--quiet"]) == 0
+    summary = json.loads((whole / "summary.json").read_text())
+    assert summary["bonds_broken"] > 0
+    calls = summary["consolidation"]["end_step"] + 1200             # while pulling
+    original = NewtonIntegrator.apply
+    seen = {"n": 0}
+
+    def apply(self, state, simulation):
+        original(self, state, simulation)
+        seen["n"] += 1
+        if seen["n"] == calls:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet"]) == 130
+    monkeypatch.setattr(NewtonIntegrator, "apply", original)
+    assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
+    for name in ("curve.csv", "broken.csv", "consolidation.csv"):
+        assert (whole / name).read_bytes() == (parts / name).read_bytes(), name
+    measures = "strain,stress" if kind == "tension" else "deflection,force"
+    assert (whole / "curve.csv").read_text().splitlines()[0] == \
+        f"step,{measures},broken_bonds,kinetic_energy"
+    assert (whole / "broken.csv").read_text().splitlines()[0] == \
+        "step,sphere_i,sphere_j,x,y,z"
+    second = json.loads((parts / "summary.json").read_text())
+    peak = "peak_stress" if kind == "tension" else "peak_force"
+    for key in ("steps", peak, "bonds_broken"):
+        assert summary[key] == second[key]
+
+
+@pytest.mark.parametrize("table, key, value, message", [
+    ("test", "grip_layer", None, "^test: grip_layer is required"),
+    ("test", "consolidation_pressure", -1.0, "^test.consolidation_pressure"),
+    ("material", "tensile_strength", 0.0, "^material.tensile_strength must be > 0 N"),
+    ("test", "confining_pressure", 1e4, "confining_pressure does not apply"),
+])
+def test_bad_tension_input_names_its_key(table, key, value, message):
+    data = scenario_data()
+    if value is None:
+        del data[table][key]
+    else:
+        data[table][key] = value
+    with pytest.raises(InputError, match=message):
+        load(data)
+
+
+def test_grip_layers_that_meet_are_refused(tmp_path):
+    with pytest.raises(InputError, match="^test.grip_layer must be > 0 m and below half"):
+        run_scenario(load(scenario_data(count=40, grip_layer=0.02)), tmp_path / "out")
+    with pytest.raises(InputError, match="grip_layer does not apply"):
+        data = scenario_data()
+        data["test"].update(type="triaxial", confining_pressure=1e4)
+        del data["test"]["consolidation_pressure"]
+        load(data)
