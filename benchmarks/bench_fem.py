@@ -12,8 +12,9 @@ element-force scratch of the gather, divided by the number of elements.
 
 ``mesolab fem`` runs on 1 thread unless ``--threads`` is given: on this project's 2
 shared cores the whole step took 7.3 ms on 1 thread and 24.7 ms on 2 while another
-process held the second core, and 8.0-9.3 against 3.5-4.2 ms when it was idle
-(``NUMBA_NUM_THREADS=2``, 100 steps, three runs each; see ``mesolab.fem.cli.NOTE``).
+process held the second core, and 3.4-4.4 against 2.2-2.9 ms when it was idle
+(``NUMBA_NUM_THREADS=2``; busy: 100 steps, idle: 200 steps, three runs each; see
+``mesolab.fem.cli.NOTE``).
 """
 
 from __future__ import annotations
