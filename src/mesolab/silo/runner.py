@@ -15,6 +15,15 @@ Outputs in the result folder:
 ``timing.json``           wall time and cell updates per second of this run
 ``checkpoint.npz``        while the run is unfinished: the state ``--resume`` continues
 ================  ==========================================================
+
+A silo run is deterministic given its scenario: every random draw of both automata is a
+hash of (seed, step, cell, stream) (:func:`mesolab.silo._kernels.cell_hash`), so the
+"random number generator state" is the step counter, and a checkpoint
+(:mod:`mesolab.core.checkpoint`) that holds the automaton arrays, the step and the run
+loop's records continues to the same ``discharge.csv``, ``flow_counts.npy`` and
+``summary.json`` as an uninterrupted run. (The set-up draws of :meth:`LatticeGas.fill`
+use a seeded NumPy generator once, before the first step; they are part of the saved
+state, not redrawn.)
 """
 
 from __future__ import annotations
