@@ -311,9 +311,12 @@ def test_mesh_file_scenario_runs(tmp_path, main, monkeypatch):
     text = SCENARIO.format(mesh="", material="", test="", run="")
     for line in ("length = 0.2\n", "width = 0.05\n", "height = 0.05\n", "divisions = [6, 2, 2]\n"):
         text = text.replace(line, "")
-    (tmp_path / "file.toml").write_text(text.replace("[mesh]\n", "[mesh]\nfile = 'beam.vtu'\n"))
-    monkeypatch.chdir(tmp_path)                 # mesh.file is relative to the working folder
-    assert main(["fem", "file.toml", "--out", "out", "--quiet"]) == 0
+    cases = tmp_path / "cases"
+    cases.mkdir()
+    (tmp_path / "beam.vtu").rename(cases / "beam.vtu")
+    (cases / "file.toml").write_text(text.replace("[mesh]\n", "[mesh]\nfile = 'beam.vtu'\n"))
+    monkeypatch.chdir(tmp_path)     # mesh.file is relative to the scenario file, not here
+    assert main(["fem", "cases/file.toml", "--out", "out", "--quiet"]) == 0
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["elements"] == len(mesh.tetrahedra)
     assert summary["young_modulus"] == pytest.approx(30e9, rel=1e-2)

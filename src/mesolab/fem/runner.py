@@ -48,7 +48,8 @@ DEFAULT_DAMPING = {"uniaxial_extension": (0.3, 0.0), "wave": (0.0, 0.0),
 
 
 def build_mesh(table: MeshTable) -> TetraMesh:
-    """The mesh of a ``[mesh]`` table (a box, or the file relative to the working folder)."""
+    """The mesh of a ``[mesh]`` table: a box, or the file (``mesolab fem`` makes a relative
+    path relative to the scenario file; from Python it is relative to the working folder)."""
     if table.file is not None:
         return read_mesh(table.file)
     return box_mesh(table.length, table.width, table.height, table.divisions, table.scheme,
