@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 
 from mesolab.core import Simulation
 from mesolab.dem import ContactLaw, SphereState, WallMotion, rebuild_contacts, standard_engines
+from mesolab.dem.engines import NewtonIntegrator
 
 DENSITY = 2600.0
 STIFFNESS = 1.0e4
@@ -33,3 +37,19 @@ def overlapping_cluster(count=40, seed=2, fixed=False):
     state.angular_velocity = rng.normal(0, 20.0, (count, 3))
     rebuild_contacts(state, margin=1e-5)
     return state
+
+
+def interrupt_after(monkeypatch, calls: int):
+    """Send this process SIGINT (Ctrl-C) right after the ``calls``-th integration step,
+    as a user would mid-run; returns a function that restores the integrator."""
+    original = NewtonIntegrator.apply
+    seen = {"n": 0}
+
+    def apply(self, state, simulation):
+        original(self, state, simulation)
+        seen["n"] += 1
+        if seen["n"] == calls:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    return lambda: monkeypatch.setattr(NewtonIntegrator, "apply", original)

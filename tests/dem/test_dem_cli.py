@@ -9,6 +9,7 @@ import signal
 import meshio
 import numpy as np
 import pytest
+from dem_helpers import interrupt_after
 
 from mesolab.cli import main as mesolab_main
 from mesolab.dem.engines import NewtonIntegrator
@@ -161,18 +162,9 @@ def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, calls)
     path = write(tmp_path)
     whole, parts = tmp_path / "whole", tmp_path / "parts"
     assert main([str(path), "--out", str(whole), "--quiet"]) == 0
-    original = NewtonIntegrator.apply
-    seen = {"n": 0}
-
-    def apply(self, state, simulation):
-        original(self, state, simulation)
-        seen["n"] += 1
-        if seen["n"] == calls:
-            os.kill(os.getpid(), signal.SIGINT)
-
-    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    restore = interrupt_after(monkeypatch, calls)
     assert main([str(path), "--out", str(parts), "--quiet"]) == 130
-    monkeypatch.setattr(NewtonIntegrator, "apply", original)
+    restore()
     assert (parts / "checkpoint.npz").exists() and not (parts / "summary.json").exists()
     assert main([str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
     for name in ("curve.csv", "settling.csv"):

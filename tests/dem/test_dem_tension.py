@@ -22,17 +22,15 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
-import signal
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from dem_helpers import interrupt_after
 
 from mesolab.cli import main as mesolab_main
 from mesolab.dem import runner, tension, triaxial
-from mesolab.dem.engines import NewtonIntegrator
 from mesolab.dem.runner import run_scenario
 from mesolab.dem.scenario import load
 from mesolab.errors import InputError
@@ -212,18 +210,9 @@ def test_interrupted_run_resumes_to_the_same_curve(tmp_path, monkeypatch, kind):
     summary = json.loads((whole / "summary.json").read_text())
     assert summary["bonds_broken"] > 0
     calls = summary["consolidation"]["end_step"] + 1200             # while pulling
-    original = NewtonIntegrator.apply
-    seen = {"n": 0}
-
-    def apply(self, state, simulation):
-        original(self, state, simulation)
-        seen["n"] += 1
-        if seen["n"] == calls:
-            os.kill(os.getpid(), signal.SIGINT)
-
-    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    restore = interrupt_after(monkeypatch, calls)
     assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet"]) == 130
-    monkeypatch.setattr(NewtonIntegrator, "apply", original)
+    restore()
     assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
     for name in ("curve.csv", "broken.csv", "consolidation.csv"):
         assert (whole / name).read_bytes() == (parts / name).read_bytes(), name
