@@ -336,25 +336,26 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         summary.update(bending.summarise(table("tension"), table("broken"),
                                          state.wall_position[0::2], state.wall_position[1::2],
                                          prepared.grips.length))
-    if kind == "oedometric_compression":
-        plot_curve(out / "curve.png", table("curve")[:, 1], table("curve")[:, 2],
-                   title=f"oedometric compression, {state.count} spheres",
-                   ylabel="top wall stress [kPa]", scale=1e-3)
-    elif kind == "tension":
-        plot_curve(out / "curve.png", table("tension")[:, 1], table("tension")[:, 2],
-                   title=f"tension of a bonded specimen, {state.count} spheres",
-                   ylabel="tensile stress [kPa]", scale=1e-3)
-    elif kind == "three_point_bending":
-        plot_curve(out / "curve.png", table("tension")[:, 1] * 1e3, table("tension")[:, 2],
-                   title=f"three-point bending of a bonded beam, {state.count} spheres",
-                   xlabel="deflection [mm]", ylabel="force [N]", scale=1.0)
-    elif kind == "triaxial":
-        plot_curve(out / "curve.png", table("triaxial")[:, 1], table("triaxial")[:, 2],
-                   title=f"triaxial compression at {test.confining_pressure:.4g} Pa, "
-                   f"{state.count} spheres", ylabel="deviator stress [kPa]", scale=1e-3)
-    else:
+    if kind == "gravity_deposition":
         output.plot_deposition(out / "curve.png", table("settling"),
                                title=f"gravity deposition, {state.count} spheres")
+    else:
+        curve = table(curve_name)
+        title, xlabel, ylabel, x_scale, y_scale = {
+            "oedometric_compression": ("oedometric compression", "strain [-]",
+                                       "top wall stress [kPa]", 1.0, 1e-3),
+            "tension": ("tension of a bonded specimen", "strain [-]",
+                        "tensile stress [kPa]", 1.0, 1e-3),
+            "three_point_bending": ("three-point bending of a bonded beam",
+                                    "deflection [mm]", "force [N]", 1e3, 1.0),
+            "triaxial": ("triaxial compression", "strain [-]", "deviator stress [kPa]",
+                         1.0, 1e-3),
+        }[kind]
+        if kind == "triaxial":       # only a triaxial test has a confining pressure
+            title += f" at {test.confining_pressure:.4g} Pa"
+        plot_curve(out / "curve.png", curve[:, 1] * x_scale, curve[:, 2],
+                   title=f"{title}, {state.count} spheres", xlabel=xlabel, ylabel=ylabel,
+                   scale=y_scale)
     write_json(out / "summary.json", summary)
     checkpoint.remove(out)
     return summary

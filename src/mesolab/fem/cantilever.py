@@ -167,21 +167,13 @@ class Cantilever:
 
     def plot(self, path, curve: np.ndarray) -> None:
         """Tip deflection against time, with the Timoshenko value (``curve.png``)."""
-        from mesolab.record.plots import plt
+        from mesolab.record.plots import plot_curves
 
         curve = np.asarray(curve, dtype=np.float64).reshape(-1, 4)
-        figure, axes = plt.subplots(figsize=(6, 4.2), dpi=120)
-        axes.plot(curve[:, 1] * 1e3, curve[:, 2] * 1e3, lw=1.4, label="tip, mean of the face")
-        axes.axhline(self.reference(True) * 1e3, color="tab:red", lw=1.0, ls="--",
-                     label="Timoshenko")
-        axes.set_xlabel("time [ms]")
-        axes.set_ylabel("tip deflection along g [mm]")
-        axes.set_title(f"cantilever under gravity, {self.state.elements} tetrahedra")
-        axes.grid(alpha=0.3)
-        axes.legend()
-        figure.tight_layout()
-        figure.savefig(path)
-        plt.close(figure)
+        plot_curves(path, curve[:, 1] * 1e3, {"tip, mean of the face": curve[:, 2]},
+                    f"cantilever under gravity, {self.state.elements} tetrahedra",
+                    "time [ms]", "tip deflection along g [mm]", scale=1e3,
+                    reference=("Timoshenko", self.reference(True)), zero_line=False)
 
     @staticmethod
     def headline(summary: dict) -> str:

@@ -229,21 +229,13 @@ class BarWave:
 
     def plot(self, path, curve: np.ndarray) -> None:
         """Stress histories of the stations (``curve.png``)."""
-        from mesolab.record.plots import plt
+        from mesolab.record.plots import plot_curves
 
         curve = np.asarray(curve, dtype=np.float64).reshape(-1, 2 + len(self.stations))
-        figure, axes = plt.subplots(figsize=(6, 4.2), dpi=120)
-        for i, x in enumerate(self.stations):
-            axes.plot(curve[:, 1] * 1e3, curve[:, 2 + i] * 1e-6, lw=1.2, label=f"x = {x:.3g} m")
-        axes.set_xlabel("time [ms]")
-        axes.set_ylabel("axial stress [MPa]")
-        axes.set_title(f"bar wave, {self.far_end} far end, {self.state.elements} tetrahedra")
-        axes.grid(alpha=0.3)
-        axes.axhline(0, color="0.3", lw=0.6)
-        axes.legend()
-        figure.tight_layout()
-        figure.savefig(path)
-        plt.close(figure)
+        plot_curves(path, curve[:, 1] * 1e3,
+                    {f"x = {x:.3g} m": curve[:, 2 + i] for i, x in enumerate(self.stations)},
+                    f"bar wave, {self.far_end} far end, {self.state.elements} tetrahedra",
+                    "time [ms]", "axial stress [MPa]", scale=1e-6)
 
     @staticmethod
     def headline(summary: dict) -> str:

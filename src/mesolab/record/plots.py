@@ -1,4 +1,4 @@
-"""PNG figures of a lattice run: the stress-strain curve and the crack pattern."""
+"""PNG figures: stress-strain curves (any run) and the crack pattern of a lattice run."""
 
 from __future__ import annotations
 
@@ -17,13 +17,32 @@ PHASE_COLOURS = ("0.75", "#8c6d31", "#d6a21e", "0.5", "0.4")
 def plot_curve(path: Path, strain, stress, title: str, xlabel: str = "strain [-]",
                ylabel: str = "stress [MPa]", scale: float = 1e-6) -> None:
     """Stress-strain (or force-deflection) curve."""
+    plot_curves(path, strain, {None: stress}, title, xlabel, ylabel, scale)
+
+
+def plot_curves(path: Path, x, curves: dict, title: str, xlabel: str, ylabel: str,
+                scale: float = 1.0, reference: tuple[str, float] | None = None,
+                zero_line: bool = True) -> None:
+    """Several curves against one abscissa, ``{label: values}`` (label None: one
+    unlabelled curve), each scaled by ``scale``; ``reference = (label, value)`` draws a
+    dashed horizontal line at ``value * scale``."""
     figure, axes = plt.subplots(figsize=(6, 4.2), dpi=120)
-    axes.plot(np.asarray(strain), np.asarray(stress) * scale, color="tab:blue", lw=1.4)
+    single = len(curves) == 1
+    for label, values in curves.items():
+        axes.plot(np.asarray(x), np.asarray(values) * scale, lw=1.4 if single else 1.2,
+                  label=label, **({"color": "tab:blue"} if single and reference is None
+                                  else {}))
+    if reference is not None:
+        axes.axhline(reference[1] * scale, color="tab:red", lw=1.0, ls="--",
+                     label=reference[0])
     axes.set_xlabel(xlabel)
     axes.set_ylabel(ylabel)
     axes.set_title(title)
     axes.grid(alpha=0.3)
-    axes.axhline(0, color="0.3", lw=0.6)
+    if zero_line:
+        axes.axhline(0, color="0.3", lw=0.6)
+    if any(label is not None for label in curves) or reference is not None:
+        axes.legend()
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)
