@@ -44,7 +44,7 @@ class LoadingConfig(Strict):
     # bending: what the machine holds to a constant rate, the load point's deflection or
     # the crack-mouth opening (CMOD; the load point may move back in a snap-back, see
     # mesolab.loading.control.OpeningControl); max_cmod stops either (default under
-    # "cmod": mesolab.lattice.runner.BENDING_MAX_CMOD_RATIO D)
+    # "cmod": mesolab.lattice.force_tests.BENDING_MAX_CMOD_RATIO D)
     control: Literal["deflection", "cmod"] = "deflection"
     max_cmod: float | None = Field(None, gt=0)  # m
     path: Literal["4a", "4b", "4c"] | None = None  # Nooru-Mohamed load path
