@@ -137,7 +137,11 @@ class Guard:
     def __enter__(self):
         for number in (signal.SIGINT, signal.SIGTERM):
             with contextlib.suppress(ValueError):        # not in the main thread
-                self._previous[number] = signal.signal(number, self._handler)
+                # a signal the process ignores stays ignored: a background job started
+                # by a script ignores SIGINT, and a Ctrl-C meant for the script must
+                # not stop it (the lattice runner's rule too)
+                if signal.getsignal(number) is not signal.SIG_IGN:
+                    self._previous[number] = signal.signal(number, self._handler)
         return self
 
     def __exit__(self, *exc):

@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from mesolab.analysis.stress import Row, SpecimenGauge, StressCalibration
 from mesolab.core import checkpoint
+from mesolab.core.checkpoint import Interrupted
 from mesolab.errors import InputError
 from mesolab.lattice.force_tests import FORCE_HEADERS, ForceTests, deflection_limit
 from mesolab.lattice.model import Lattice
@@ -39,10 +40,6 @@ PROGRESS_SECONDS = 60.0
 CURVE_HEADER = ("step", "strain", "stress", "lateral_strain", "broken_beams")
 BROKEN_HEADER = ("step", "beam", "x", "y", "z", "phase", "strain")
 RESULT_FILES = ("summary.json", "curve.csv", "broken.csv", "checkpoint.npz")
-
-
-class Interrupted(KeyboardInterrupt):
-    """Raised by the SIGTERM handler so that a killed run writes its checkpoint."""
 
 
 @contextlib.contextmanager
