@@ -18,6 +18,8 @@ import numpy as np
 import pytest
 import tomllib
 
+from mesolab.dem import SphereState, bond_pairs
+from mesolab.dem.bending import detach
 from mesolab.dem.runner import run_scenario
 from mesolab.dem.scenario import load
 from mesolab.errors import InputError
@@ -50,9 +52,36 @@ def test_small_beam_is_linear_elastic_before_any_bond_breaks(tmp_path):
     assert curve[0, 1] == 0.0 and curve[0, 2] == 0.0             # bonded at rest
 
 
+def test_detached_supports_lose_their_bonds_to_the_beam_and_start_without_overlap():
+    """Three spheres in a row, bonded while overlapping by 2 % of a radius: detaching
+    the last one cuts its bond only, shrinks it by the overlap (no contact compressed,
+    so the beam is still at rest) and keeps the other bond and the other radii."""
+    radius = 0.001
+    position = [[0.0, 0, 0], [0.00196, 0, 0], [0.00392, 0, 0]]
+    state = SphereState.from_spheres(position, radius, 2600.0)
+    assert bond_pairs(state, 1.1, margin=1e-5) == 2   # (0, 1) and (1, 2); (0, 2) too far
+    assert detach(state, [2], margin=1e-5) == 1
+    bonded = {tuple(pair) for pair in state.pair[state.bonded]}
+    assert bonded == {(0, 1)}
+    np.testing.assert_allclose(state.radius, [radius, radius, radius - 0.00004])
+    gap = 0.00196 - state.radius[1] - state.radius[2]
+    assert abs(gap) < 1e-15
+
+
+def test_a_beam_on_contact_supports_is_softer_than_one_bonded_to_them(tmp_path):
+    """Bonded to its supports and punch the beam is partly clamped; resting on them it
+    is simply supported, which is the softer (same packing and bonds but the cut ones:
+    5 571 against 6 378 N/m on the example's beam)."""
+    contact = run_scenario(load(beam()), tmp_path / "contact")
+    bonded = run_scenario(load(beam(supports="bonded")), tmp_path / "bonded")
+    assert contact["bonds_made"] < bonded["bonds_made"]
+    assert contact["stiffness"] < 0.97 * bonded["stiffness"]
+
+
 @pytest.mark.parametrize("change, message", [
     ({"support_length": None}, "^test: support_length is required"),
     ({"support_length": 0.03}, "^test.support_length must be > 0 m and below a quarter"),
+    ({"supports": "glued"}, "supports"),
 ])
 def test_bad_bending_input_names_its_key(tmp_path, change, message):
     data = beam(count=60)

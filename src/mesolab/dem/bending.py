@@ -5,8 +5,12 @@ specimen is (:func:`mesolab.dem.tension.bond_specimen`: stress-free, at rest, wa
 removed). The spheres whose centres lie within ``grip_layer`` of the bottom and within
 ``support_length`` of either end are the supports (held); those within ``grip_layer`` of
 the top and ``support_length / 2`` of mid-span are the loading point, pushed down at
-``strain_rate`` times the span. The supports are part of the bonded beam (gripped
-zones, as the tension grips are): they hold it down as well as up.
+``strain_rate`` times the span. With ``supports = "contact"`` (the default) the bonds
+between these gripped spheres and the rest of the beam are cut (:func:`detach`): the
+beam rests on its supports and is pushed by the punch through contacts only, as a
+simply supported beam. With ``supports = "bonded"`` they stay part of the bonded beam
+(gripped zones, as the tension grips are) and hold it down as well as up, a partial
+clamp.
 
 Measures: the force is the mean of the loading point's push and the supports' reaction
 [N] (:class:`mesolab.dem.tension.Grips` with direction -1), the deflection the loading
@@ -18,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mesolab.dem.contacts import rebuild_contacts
 from mesolab.dem.state import SphereState
 from mesolab.dem.tension import Grips, bond_specimen
 from mesolab.errors import InputError
@@ -67,6 +72,8 @@ def start(state: SphereState, law, controller, scenario, margin: float) -> tuple
                          "packing (got no bond); raise it or the consolidation_pressure")
     test = scenario.test
     held, loading = supports(state, test.grip_layer, test.support_length, lower, upper)
+    if test.supports == "contact":
+        bonds -= detach(state, np.concatenate((held, loading)), margin)
     x = state.position[:, 0]
     middle = 0.5 * (lower[0] + upper[0])
     left, right = held[x[held] < middle], held[x[held] >= middle]
@@ -74,6 +81,35 @@ def start(state: SphereState, law, controller, scenario, margin: float) -> tuple
     grips = Grips.hold(state, held, loading, area=1.0, length=span, direction=-1.0)
     grips.pull(state, test.strain_rate * span)
     return grips, bonds
+
+
+def detach(state: SphereState, gripped, margin: float) -> int:
+    """Cut the bonds between the ``gripped`` spheres and the rest of the beam; returns
+    how many were cut.
+
+    The supports and the loading point then touch the beam by contact only (normal
+    force and Coulomb friction): the beam rests on its supports and can lift off them,
+    and the punch can only push, as steel rollers do in a laboratory. Each gripped
+    sphere is shrunk by its largest overlap with a beam sphere it was bonded to, so that
+    no contact is compressed at the start (the consolidation left overlaps of a few
+    thousandths of a radius) and the beam is still at rest; the bonds among the gripped
+    spheres stay, so each support holds together.
+    """
+    gripped = np.asarray(gripped)
+    mask = np.zeros(state.count, bool)
+    mask[gripped] = True
+    first, second = state.pair[:, 0], state.pair[:, 1]
+    cut = state.bonded & (mask[first] != mask[second])
+    distance = np.linalg.norm(state.position[second[cut]] - state.position[first[cut]],
+                              axis=1)
+    overlap = state.radius[first[cut]] + state.radius[second[cut]] - distance
+    own = np.where(mask[first[cut]], first[cut], second[cut])
+    shrink = np.zeros(state.count)
+    np.maximum.at(shrink, own, overlap)
+    state.radius -= np.clip(shrink, 0.0, 0.5 * state.radius)
+    state.bonded[cut] = False
+    rebuild_contacts(state, margin)           # the cut pairs' rest distance: r_i + r_j
+    return int(cut.sum())
 
 
 def curve_row(simulation, grips: Grips, bonds: int) -> list[float]:

@@ -121,7 +121,9 @@ class LoadingTable(Strict):
     within ``grip_layer`` of the bottom and ``support_length`` [m] of either end are held
     (supports), those within ``grip_layer`` of the top and ``support_length / 2`` of
     mid-span are pushed down at ``strain_rate`` times the span until the deflection is
-    ``final_strain`` times the span (:mod:`mesolab.dem.bending`).
+    ``final_strain`` times the span (:mod:`mesolab.dem.bending`); ``supports``:
+    ``"contact"`` (default: supports and punch touch the beam by contact only, a simply
+    supported beam) or ``"bonded"`` (they stay bonded to it, a partial clamp).
     """
 
     type: Literal["gravity_deposition", "oedometric_compression", "triaxial", "tension",
@@ -140,6 +142,7 @@ class LoadingTable(Strict):
     consolidation_pressure: float | None = Field(default=None, gt=0)
     grip_layer: float | None = Field(default=None, gt=0)
     support_length: float | None = Field(default=None, gt=0)
+    supports: Literal["contact", "bonded"] | None = None
 
     @model_validator(mode="after")
     def _loading(self):
@@ -164,6 +167,10 @@ class LoadingTable(Strict):
                 raise ValueError(f"{key} is required for type {self.type!r}")
             if self.type not in types and getattr(self, key) is not None:
                 raise ValueError(f"{key} does not apply to type {self.type!r}")
+        if self.type == "three_point_bending" and self.supports is None:
+            self.supports = "contact"
+        if self.type != "three_point_bending" and self.supports is not None:
+            raise ValueError(f"supports does not apply to type {self.type!r}")
         return self
 
 
