@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import meshio
 import numpy as np
 import pytest
 import tomllib
@@ -76,6 +77,32 @@ def test_a_beam_on_contact_supports_is_softer_than_one_bonded_to_them(tmp_path):
     bonded = run_scenario(load(beam(supports="bonded")), tmp_path / "bonded")
     assert contact["bonds_made"] < bonded["bonds_made"]
     assert contact["stiffness"] < 0.97 * bonded["stiffness"]
+
+
+def test_the_force_network_puts_the_bottom_of_mid_span_in_tension_and_the_top_in_compression(
+        tmp_path):
+    """The bending moment's stress at mid-span (Fig. B.4 b): the pairs whose midpoints
+    lie within a sixth of the span of mid-span carry tension (normal force < 0) in the
+    bottom quarter of the depth and compression in the top quarter, at the last
+    snapshot of the elastic push; the snapshot's contacts file and force figure exist."""
+    data = beam()
+    data["run"]["snapshots"] = 1
+    summary = run_scenario(load(data), tmp_path)
+    last = sorted(tmp_path.glob("contacts_*.vtu"))[-1]
+    assert (tmp_path / last.name.replace("contacts_", "forces_").replace(".vtu", ".png")
+            ).exists()
+    mesh = meshio.read(last)
+    lines = mesh.cells_dict["line"]
+    force = mesh.cell_data["normal_force"][0]
+    middle = 0.5 * (mesh.points[lines[:, 0]] + mesh.points[lines[:, 1]])
+    x, z = middle[:, 0], middle[:, 2]
+    bottom, top = z.min(), z.max()
+    centre = 0.5 * (x.min() + x.max())
+    near = np.abs(x - centre) < summary["span"] / 6
+    low = near & (z < bottom + 0.25 * (top - bottom))
+    high = near & (z > top - 0.25 * (top - bottom))
+    assert low.sum() > 5 and high.sum() > 5
+    assert force[low].mean() < 0.0 < force[high].mean()
 
 
 @pytest.mark.parametrize("change, message", [

@@ -23,6 +23,10 @@ Outputs in the result folder:
                          (the record's step, the midpoint of its spheres in m)
 ``curve.png``            the curve above
 ``spheres_NNNNNN.vtu``   snapshots (radius, velocity, force magnitude per sphere)
+``contacts_NNNNNN.vtu``  the contact network at the same steps: lines between sphere
+                         centres with the normal force (+ compression, - tension), the
+                         shear force and whether the pair is bonded
+``forces_NNNNNN.png``    the same network seen along y: force chains (Figs. B.3 b, B.4 b)
 ``checkpoint.npz``       while unfinished: what ``--resume`` continues from
 =======================  ====================================================
 
@@ -201,6 +205,9 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         name = f"spheres_{sim.step:06d}.vtu"
         if sim.step in loop["snapshot_steps"] and name not in loop["written"]:
             output.write_snapshot(out / name, sim.state)
+            output.write_contacts(out / f"contacts_{sim.step:06d}.vtu", sim.state)
+            output.plot_force_network(out / f"forces_{sim.step:06d}.png", sim.state,
+                                      f"{kind.replace('_', ' ')}, step {sim.step}")
             loop["written"].append(name)
 
     def record(sim: Simulation) -> None:
