@@ -19,7 +19,7 @@ def test_there_are_examples():
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
 def test_example_scenario_is_valid(path):
     data = read_toml(path)
-    if path.parent.name in ("dem", "fem"):
+    if path.parent.name in ("dem", "fem", "coupling"):
         from importlib import import_module
 
         import_module(f"mesolab.{path.parent.name}.scenario").load(data)

@@ -21,7 +21,7 @@ from mesolab.errors import InputError
 DESCRIPTION = """\
 mesolab: meso-scale discrete models of brittle and granular materials
 (Kozicki 2007: Lattice Geometrical Model, digital image correlation, silo automata,
-sphere DEM and explicit FEM in one engine framework).
+sphere DEM and explicit FEM in one engine framework, and the two coupled).
 
 Start with `mesolab demo`: it builds a 2D concrete specimen, pulls it apart until it
 breaks (about a minute) and tells you where the pictures are. Then copy a scenario
@@ -37,6 +37,7 @@ examples:
   mesolab silo examples/silo/mass_flow.toml --out silo
   mesolab dem examples/dem/oedometric.toml --out dem
   mesolab fem examples/fem/uniaxial_extension.toml --out fem
+  mesolab couple examples/coupling/impact.toml --out couple
   mesolab bench
 
 Exit status: 0 success, 2 bad input (one-line message), 1 internal failure.
@@ -60,6 +61,9 @@ _DELEGATED = {
     "fem": ("mesolab.fem.cli", "add_arguments", "run",
             "explicit finite elements (App. B): tetrahedral beams in extension, waves, a "
             "cantilever"),
+    "couple": ("mesolab.coupling.cli", "add_arguments", "run",
+               "DEM spheres on an explicit FEM solid (App. B's further step): impact, "
+               "granular load on a column"),
     "bench": ("mesolab.lattice.bench", "add_arguments", "run",
               "print throughput figures for this machine"),
 }
@@ -69,8 +73,8 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
     parser.add_argument("--threads", type=int, default=None, metavar="N",
                         help="number of compute threads (default: all cores, but 1 for silo, "
-                             "dem and fem runs, see their help; at most the cores Numba "
-                             "sees)")
+                             "dem, fem and couple runs, see their help; at most the cores "
+                             "Numba sees)")
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:

@@ -1,0 +1,164 @@
+"""Scenario validation, the ``mesolab couple`` command and ``--resume``."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import signal
+
+import meshio
+import pytest
+from coupling_reference import cli_main
+
+from mesolab.coupling.scenario import load
+from mesolab.dem.engines import NewtonIntegrator
+from mesolab.errors import InputError
+
+TINY = """
+[solid]
+length = 0.02
+width = 0.02
+height = 0.01
+divisions = [3, 3, 2]
+young_modulus = 1.0e7
+poisson_ratio = 0.25
+density = 1000.0
+
+[spheres]
+positions = [[0.0105, 0.0095, 0.0125], [0.005, 0.005, 0.0135]]
+radius = 0.002
+density = 7800.0
+velocity = [0.0, 0.0, -1.0]
+
+[contact]
+normal_stiffness = 1.0e3
+damping_ratio = 0.1
+
+[test]
+type = "impact"
+
+[run]
+record_every = 20
+snapshots = 2
+"""
+
+
+def write(tmp_path, text=TINY, name="tiny.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def data(**changes):
+    import tomllib
+
+    table = tomllib.loads(TINY)
+    for key, value in changes.items():
+        name, field = key.split(".")
+        if value is None:
+            table[name].pop(field, None)
+        else:
+            table[name][field] = value
+    return table
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"solid.young_modulus": -1.0}, "solid.young_modulus"),
+    ({"solid.divisions": [2, 2]}, "solid.divisions"),
+    ({"solid.support": "clamped"}, "solid.support"),
+    ({"solid.stiffness": 1.0}, "solid.stiffness"),
+    ({"spheres.radius": 0.0}, "spheres.radius"),
+    ({"spheres.positions": [[0.01, 0.01, 0.005]]}, "spheres.positions"),
+    ({"spheres.velocity": [1.0, 0.0]}, "spheres.velocity"),
+    ({"contact.normal_stiffness": 0.0}, "contact.normal_stiffness"),
+    ({"contact.damping_ratio": 1.0}, "contact.damping_ratio"),
+    ({"contact.friction_angle": 90.0}, "contact.friction_angle"),
+    ({"test.type": "shear"}, "test.type"),
+    ({"test.settle_time": 1.0}, "test.settle_time"),
+    ({"run.safety": 0.9}, "run.safety"),
+    ({"run.time_step": 1.0}, "run.time_step"),
+])
+def test_bad_values_name_their_key(change, key):
+    from mesolab.coupling.runner import prepare
+
+    with pytest.raises(InputError) as error:
+        prepare(load(data(**change)))
+    message = str(error.value)
+    assert message.startswith(key) and "\n" not in message
+
+
+def test_tables_are_checked_per_test_type():
+    table = data()
+    with pytest.raises(InputError, match=r"walls is not a known table"):
+        load({**table, "walls": {}})
+    with pytest.raises(InputError, match=r"\[packing\] does not apply"):
+        load({**table, "packing": {}})
+    granular = copy.deepcopy(table)
+    granular["test"] = {"type": "granular_load"}
+    with pytest.raises(InputError, match=r"\[packing\] table is required"):
+        load(granular)
+    del table["contact"]
+    with pytest.raises(InputError, match=r"\[contact\]"):
+        load(table)
+
+
+def test_run_writes_all_outputs(tmp_path):
+    out = tmp_path / "out"
+    assert cli_main([str(write(tmp_path)), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("restitution", "contact_duration", "momentum_error", "energy_error",
+                "rebound_kinetic_fraction", "time_step", "wall_time_s"):
+        assert key in summary
+    assert summary["spheres"] == 2 and 0 < summary["restitution"] < 1
+    header = (out / "curve.csv").read_text().splitlines()[0]
+    assert header.startswith("step,time,velocity_x") and header.endswith("total_energy")
+    assert (out / "curve.png").stat().st_size > 0
+    spheres = meshio.read(out / "spheres_000000.vtu")
+    assert spheres.points.shape == (2, 3) and "radius" in spheres.point_data
+    solid = meshio.read(sorted(out.glob("solid_*.vtu"))[-1])
+    assert "displacement" in solid.point_data and solid.cells[0].type == "tetra"
+    assert not (out / "checkpoint.npz").exists()
+
+
+def test_bad_input_exits_2_without_touching_results(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    bad = write(tmp_path, TINY.replace("radius = 0.002", "radius = -1.0"), "bad.toml")
+    assert cli_main([str(bad), "--out", str(out), "--quiet"]) == 2
+    assert cli_main([str(tmp_path / "missing.toml"), "--out", str(out), "--quiet"]) == 2
+    path = write(tmp_path)
+    assert cli_main([str(path), "--out", str(out), "--quiet", "--resume"]) == 2
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+def test_interrupted_run_resumes_to_the_same_files(tmp_path, monkeypatch):
+    path = write(tmp_path)
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert cli_main([str(path), "--out", str(whole), "--quiet"]) == 0
+    original = NewtonIntegrator.apply
+    seen = {"n": 0}
+
+    def apply(self, state, simulation):
+        original(self, state, simulation)
+        seen["n"] += 1
+        if seen["n"] == 700:                      # mid-impact
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(NewtonIntegrator, "apply", apply)
+    assert cli_main([str(path), "--out", str(parts), "--quiet"]) == 130
+    monkeypatch.setattr(NewtonIntegrator, "apply", original)
+    assert (parts / "checkpoint.npz").exists() and not (parts / "summary.json").exists()
+    assert cli_main([str(path), "--out", str(parts), "--quiet", "--resume"]) == 0
+    assert (whole / "curve.csv").read_bytes() == (parts / "curve.csv").read_bytes()
+    for name in sorted(p.name for p in whole.glob("*.vtu")):
+        assert (whole / name).read_bytes() == (parts / name).read_bytes(), name
+    first = json.loads((whole / "summary.json").read_text())
+    second = json.loads((parts / "summary.json").read_text())
+    for key in ("steps", "restitution", "contact_steps", "energy_error", "snapshots",
+                "surface_rebuilds"):
+        assert first[key] == second[key], key
+    other = write(tmp_path, TINY.replace("damping_ratio = 0.1", "damping_ratio = 0.2"), "o.toml")
+    assert cli_main([str(path), "--out", str(parts), "--quiet"]) == 2      # has results
+    assert cli_main([str(other), "--out", str(parts), "--quiet", "--overwrite"]) == 0
