@@ -1,5 +1,5 @@
-"""The scenario subcommands' shared steps (``mesolab.core.command``): silo, dem and fem
-runs take one thread unless ``--threads`` is given, and restore the pool afterwards."""
+"""The scenario subcommands' shared steps (``mesolab.core.command``): silo, dem, fem and
+couple runs take one thread unless ``--threads`` is given, and restore the pool afterwards."""
 
 from __future__ import annotations
 
@@ -31,16 +31,17 @@ def test_thread_count_gives_one_thread_unless_asked_and_restores_the_pool():
 
 
 @needs_two
-@pytest.mark.parametrize("command, example", [
-    ("silo", "silo/mass_flow.toml"),
-    ("dem", "dem/triaxial.toml"),
-    ("fem", "fem/wave_free_end.toml"),
+@pytest.mark.parametrize("command, example, package", [
+    ("silo", "silo/mass_flow.toml", "silo"),
+    ("dem", "dem/triaxial.toml", "dem"),
+    ("fem", "fem/wave_free_end.toml", "fem"),
+    ("couple", "coupling/impact.toml", "coupling"),
 ])
-def test_engine_subcommands_run_on_one_thread_by_default(command, example, tmp_path,
+def test_engine_subcommands_run_on_one_thread_by_default(command, example, package, tmp_path,
                                                          monkeypatch):
     import importlib
 
-    runner = importlib.import_module(f"mesolab.{command}.runner")
+    runner = importlib.import_module(f"mesolab.{package}.runner")
     seen = []
 
     def fake_run(scenario, out, progress, resume, overwrite):
