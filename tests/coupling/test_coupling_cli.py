@@ -162,3 +162,47 @@ def test_interrupted_run_resumes_to_the_same_files(tmp_path, monkeypatch):
     other = write(tmp_path, TINY.replace("damping_ratio = 0.1", "damping_ratio = 0.2"), "o.toml")
     assert cli_main([str(path), "--out", str(parts), "--quiet"]) == 2      # has results
     assert cli_main([str(other), "--out", str(parts), "--quiet", "--overwrite"]) == 0
+
+
+def test_a_mesh_file_beside_the_scenario_gives_the_box_run(tmp_path, monkeypatch):
+    # the box mesh written to a .vtu file and named relative to the scenario: the same
+    # solid, so the same curve as the box keys, wherever the run starts
+    from mesolab.fem import box_mesh
+
+    mesh = box_mesh(0.02, 0.02, 0.01, (3, 3, 2))
+    folder = tmp_path / "case"
+    folder.mkdir()
+    meshio.write(folder / "block.vtu", meshio.Mesh(mesh.nodes, [("tetra", mesh.tetrahedra)]))
+    box_keys = "length = 0.02\nwidth = 0.02\nheight = 0.01\ndivisions = [3, 3, 2]\n"
+    assert box_keys in TINY
+    write(folder, TINY.replace(box_keys, 'mesh = "block.vtu"\n'), "file.toml")
+    monkeypatch.chdir(tmp_path)
+    assert cli_main([str(write(tmp_path)), "--out", "box", "--quiet"]) == 0
+    assert cli_main(["case/file.toml", "--out", "file", "--quiet"]) == 0
+    assert (tmp_path / "box" / "curve.csv").read_bytes() == \
+        (tmp_path / "file" / "curve.csv").read_bytes()
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"solid.mesh": "block.vtu"}, r"^solid.length does not apply with solid.mesh"),
+    ({"solid.length": None}, r"^solid.length is required \(or give solid.mesh\)"),
+    ({"solid.mesh": "missing.msh", "solid.length": None, "solid.width": None,
+      "solid.height": None, "solid.divisions": None}, r"^solid.mesh 'missing.msh' does not"),
+])
+def test_the_solid_is_a_box_or_a_mesh_file(change, message):
+    from mesolab.coupling.runner import prepare
+
+    with pytest.raises(InputError, match=message):
+        prepare(load(data(**change)))
+
+
+def test_granular_load_refuses_a_mesh_file():
+    table = data(**{"solid.length": None, "solid.width": None, "solid.height": None,
+                    "solid.divisions": None, "solid.mesh": "column.msh"})
+    del table["spheres"]
+    table["packing"] = {"count": 3, "radius_min": 1e-3, "radius_max": 1e-3,
+                        "density": 2600.0, "fill_height": 0.01}
+    table["test"] = {"type": "granular_load"}
+    with pytest.raises(InputError, match=r"^solid.mesh does not apply to test.type = "
+                                         r"'granular_load' \(its column's top face"):
+        load(table)

@@ -187,3 +187,21 @@ def test_critical_time_step_is_below_the_sphere_and_node_spring_limits():
     assert dt <= math.sqrt(state.spheres.mass.min() / 1e3)
     surface_nodes = np.unique(state.surface.face)
     assert dt <= math.sqrt(state.solid.mass[surface_nodes].min() / 1e3)
+
+
+def test_broad_phase_lists_exactly_the_faces_within_the_margin():
+    # every (sphere, face) whose triangle comes within r + margin of the centre, and
+    # no other (the Verlet guarantee needs the first, the cost the second)
+    state, contact = random_contacts(seed=7, count=40)
+    rebuild_surface(state, 5e-4)
+    spheres, solid, surface = state.spheres, state.solid, state.surface
+    expected = set()
+    for s in range(spheres.count):
+        for f, corners in enumerate(surface.face):
+            point, _, _ = closest_point(spheres.position[s], *solid.position[corners])
+            if np.linalg.norm(point - spheres.position[s]) <= spheres.radius[s] + 5e-4:
+                expected.add((s, f))
+    assert len(expected) > 40
+    assert set(map(tuple, surface.pair.tolist())) == expected
+    assert np.all(np.diff(surface.pair[:, 0].astype(np.int64) * len(surface.face)
+                          + surface.pair[:, 1]) > 0)                       # sorted

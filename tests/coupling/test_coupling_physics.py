@@ -84,7 +84,7 @@ GRANULAR = {
 
 def test_frictionless_spheres_rest_their_weight_on_the_column(tmp_path):
     # one layer of frictionless spheres: the side walls carry no weight, the column all
-    # of it (measured 1.000001), and its middle third is strained by F / (E A)
+    # of it (measured 0.999998), and its middle third is strained by F / (E A)
     # (Saint-Venant, away from the held base and the point loads; measured 0.986)
     scenario = load(GRANULAR)
     prepared = prepare(scenario)
@@ -97,8 +97,10 @@ def test_frictionless_spheres_rest_their_weight_on_the_column(tmp_path):
 @pytest.mark.validation
 def test_example_packing_rests_on_the_column(tmp_path):
     # examples/coupling/granular_load.toml: 120 frictional spheres; the column and the
-    # walls' friction carry the weight together (measured 0.99999; the walls 0.9 %), the
-    # mid-third strain is F / (E A) of the column's share (measured 0.9975)
+    # walls' friction carry the weight together (measured 0.997), the mid-third strain is
+    # F / (E A) of the column's share (measured 1.011). The walls' share is locked-in
+    # friction whose sign depends on the settling history (measured -1.2 % of the
+    # weight at dt 1.07e-5 s, +0.9 % at 5.3e-6 s): only its size is bounded
     from pathlib import Path
 
     from mesolab.config import read_toml
@@ -107,6 +109,6 @@ def test_example_packing_rests_on_the_column(tmp_path):
     scenario = load(read_toml(path))
     scenario.run.snapshots = 0
     summary = run_prepared(prepare(scenario), scenario, tmp_path)
-    assert summary["wall_force"] > 0
+    assert abs(summary["wall_force"]) < 0.05 * summary["weight"]
     assert summary["balance_ratio"] == pytest.approx(1.0, abs=0.01)
     assert summary["strain_ratio"] == pytest.approx(1.0, abs=0.03)

@@ -36,6 +36,14 @@ def output_folder(args: argparse.Namespace, command: str) -> Path:
     return Path(args.out) if args.out else Path(f"{command}-{Path(args.scenario).stem}")
 
 
+def beside_scenario(args: argparse.Namespace, path: str | None) -> str | None:
+    """A file named in the scenario (a mesh), found beside the scenario file when the
+    name is relative, wherever the command starts; ``None`` stays ``None``."""
+    if path is None or Path(path).is_absolute():
+        return path
+    return str(Path(args.scenario).resolve().parent / path)
+
+
 def quiet(args: argparse.Namespace) -> bool:
     """Whether ``--quiet`` was given."""
     return bool(getattr(args, "quiet", False))

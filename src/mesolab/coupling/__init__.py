@@ -12,6 +12,7 @@ modelling made easy because both models live in one framework. Here they do:
   (:mod:`.runner`, :mod:`.cli`).
 """
 
+from mesolab.coupling import timestep
 from mesolab.coupling.contact import (
     EnergyProbe,
     SurfaceContact,
@@ -22,4 +23,5 @@ from mesolab.coupling.contact import (
 from mesolab.coupling.state import CoupledState, On, SurfaceContacts, boundary_faces
 
 __all__ = ["CoupledState", "EnergyProbe", "On", "SurfaceContact", "SurfaceContacts",
-           "boundary_faces", "contact_geometry", "coupled_engines", "rebuild_surface"]
+           "boundary_faces", "contact_geometry", "coupled_engines", "rebuild_surface",
+           "timestep"]

@@ -15,6 +15,7 @@ import argparse
 from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
+    beside_scenario,
     output_folder,
     quiet,
     show_progress,
@@ -42,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
 
     with thread_count(args, one_by_default=True):
         scenario = load(read_toml(args.scenario))
+        scenario.solid.mesh = beside_scenario(args, scenario.solid.mesh)
         out = output_folder(args, "couple")
         summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mesolab.core import Engine
-from mesolab.coupling import _kernels
+from mesolab.coupling import _kernels, timestep
 from mesolab.coupling.state import CoupledState, On
 from mesolab.dem import engines as dem
 from mesolab.errors import InputError
@@ -39,10 +39,12 @@ def _positive(value, name, strict=True) -> float:
 def rebuild_surface(state: CoupledState, margin: float) -> None:
     """Rebuild the candidate (sphere, face) list with a Verlet ``margin`` [m].
 
-    A face is listed for a sphere when its centroid lies within ``r + R + margin`` of
-    the centre, with ``R`` the largest centroid-to-corner distance of any face (every
-    point of a triangle lies within its own such distance of its centroid): so every
-    face closer than ``margin`` to the sphere's surface is listed. Until no sphere and no
+    A face is listed for a sphere when the triangle comes within ``r + margin`` of the
+    centre (its closest point, :func:`mesolab.coupling._kernels.pair_geometry`): every
+    face closer than ``margin`` to the sphere's surface, and no other. The candidates
+    come from a KD-tree of the centroids queried with ``r + R + margin`` (``R`` the
+    largest centroid-to-corner distance: every point of a triangle lies that close to
+    its centroid), then each face's own distance filters them. Until no sphere and no
     surface node has moved more than ``margin / 2``, no gap can close by more than
     ``margin`` (triangle points move as convex combinations of their nodes), and no
     contact is missed. Surviving pairs keep their tangential history.
@@ -52,14 +54,24 @@ def rebuild_surface(state: CoupledState, margin: float) -> None:
     nodes = solid.position
     corners = nodes[surface.face]                     # (k, 3, 3)
     centroid = corners.mean(axis=1)
-    reach = float(np.sqrt(((corners - centroid[:, None]) ** 2).sum(axis=2)).max()) \
-        if len(centroid) else 0.0
-    pairs = []
+    reach = np.sqrt(((corners - centroid[:, None]) ** 2).sum(axis=2)).max(axis=1)
+    pair = np.zeros((0, 2), np.int32)
     if spheres.count and len(centroid):
         found = cKDTree(centroid).query_ball_point(spheres.position,
-                                                    spheres.radius + reach + margin)
-        pairs = [(s, f) for s, faces in enumerate(found) for f in sorted(faces)]
-    pair = np.array(pairs, np.int32).reshape(-1, 2)
+                                                    spheres.radius + reach.max() + margin)
+        count = np.fromiter((len(faces) for faces in found), np.int64, len(found))
+        sphere = np.repeat(np.arange(spheres.count), count)
+        face = np.fromiter((f for faces in found for f in sorted(faces)), np.int64,
+                           int(count.sum()))
+        gap = np.linalg.norm(spheres.position[sphere] - centroid[face], axis=1)
+        near = gap <= spheres.radius[sphere] + reach[face] + margin
+        candidate = np.column_stack([sphere[near], face[near]]).astype(np.int32)
+        m = len(candidate)
+        distance = np.empty(m)
+        _kernels.pair_geometry(spheres.position, nodes, surface.face, candidate,
+                               np.empty((m, 3)), np.empty((m, 3)), distance,
+                               np.empty(m, np.int32), np.empty(m, bool))
+        pair = candidate[distance <= spheres.radius[candidate[:, 0]] + margin]
     faces = len(surface.face)
     old = surface.pair[:, 0].astype(np.int64) * faces + surface.pair[:, 1]
     new = pair[:, 0].astype(np.int64) * faces + pair[:, 1]
@@ -122,11 +134,14 @@ class SurfaceContact(Engine):
         normal velocity; ``m_eff = 1 / (1 / m_s + sum_k w_k^2 / m_k)``.
     margin : float, m
         Verlet margin of the broad phase (:func:`rebuild_surface`).
+    overlap : float
+        Largest sphere-sphere and sphere-surface overlap, as a fraction of the smallest
+        radius, that the time-step bound assumes (:mod:`mesolab.coupling.timestep`).
     """
 
     def __init__(self, normal_stiffness: float, tangential_stiffness: float = 0.0,
                  friction_angle: float = 0.0, damping_ratio: float = 0.0,
-                 margin: float = 1e-4):
+                 margin: float = 1e-4, overlap: float = timestep.OVERLAP):
         self.normal_stiffness = _positive(normal_stiffness, "contact.normal_stiffness")
         self.tangential_stiffness = _positive(tangential_stiffness,
                                               "contact.tangential_stiffness", strict=False)
@@ -137,7 +152,12 @@ class SurfaceContact(Engine):
         if self.damping_ratio >= 1:
             raise InputError(f"contact.damping_ratio must be < 1 (got {damping_ratio})")
         self.margin = _positive(margin, "contact.margin")
+        self.overlap = _positive(overlap, "contact.overlap", strict=False)
+        if self.overlap >= 0.5:
+            raise InputError(f"contact.overlap must be < 0.5 (got {overlap})")
         self.rebuilds = 0
+        self._bound_key = None
+        self._bound = (1, 0.0)
 
     def needs_rebuild(self, state: CoupledState) -> bool:
         """True when a sphere or a node moved more than half the margin since the build."""
@@ -169,31 +189,41 @@ class SurfaceContact(Engine):
                               surface.contact_force, solid.force)
 
     def critical_time_step(self, state: CoupledState) -> float:
-        """``sqrt(min(m_s, m_node / c_node) / max(K_n, 3.5 K_s))`` [s].
+        """``2 (sqrt(1 + zeta^2) - zeta) / omega`` [s], a proven bound below the contact
+        springs' own limit (:mod:`mesolab.coupling.timestep`).
 
-        ``m_s`` is the lightest free sphere, as in the DEM law; ``m_node / c_node`` the
-        smallest ratio over the surface nodes of the lumped mass to a bound on the
-        contacts the node can carry at once, ``c_node = (R / r_min + 1)^2`` with ``R =
-        sqrt(A / pi)`` and ``A`` the area of the node's boundary faces (discs of the
-        smallest sphere radius ``r_min`` within a disc of radius ``R + r_min``); each
-        contact adds at most ``w_k^2 K <= K`` to the node. The FEM elements' own limit is
-        the FEM engine's; with both, ``omega^2 <= omega_fem^2 + omega_contact^2``, so a
-        safety factor below ``1 / sqrt(2)`` of the smaller limit stays stable.
+        ``omega^2 = max(K_n, 3.5 K_s) N / m_s + max(K_n, K_s) max_k W_k / m_k``: ``m_s``
+        the lightest free sphere, ``N`` the surface contacts a sphere can have at once (1
+        on a convex solid), ``W_k`` a bound on the sum of the barycentric weights of the
+        contacts that can sit on node k's boundary patch at once (overlaps at most
+        ``overlap`` of the smallest radius), ``m_k`` its lumped mass. The factor
+        ``sqrt(1 + zeta^2) - zeta`` is the central difference's stability limit of a
+        spring with the dashpot's damping ratio (velocity half a step behind). The FEM
+        elements' limit is the FEM engine's; with both, ``omega^2 <= omega_fem^2 +
+        omega_contact^2``, so a safety factor below ``1 / sqrt(2)`` of the smaller limit
+        stays stable. The bound depends on the initial surface and the radii only; it
+        is computed once per radius range.
         """
         spheres, solid, surface = state.spheres, state.solid, state.surface
         free = spheres.mass[~spheres.fixed]
         if free.size == 0 or len(surface.face) == 0:
             return math.inf
-        corners = solid.initial_position[surface.face]
-        area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
-                                             corners[:, 2] - corners[:, 0]), axis=1)
-        node_area = np.bincount(surface.face.ravel(), np.repeat(area, 3), minlength=solid.nodes)
-        on_surface = node_area > 0
-        smallest = float(spheres.radius.min())
-        capacity = (np.sqrt(node_area[on_surface] / math.pi) / smallest + 1.0) ** 2
-        node = float(np.min(solid.mass[on_surface] / capacity))
-        stiffness = max(self.normal_stiffness, 3.5 * self.tangential_stiffness)
-        return math.sqrt(min(float(free.min()), node) / stiffness)
+        key = (float(spheres.radius.min()), float(spheres.radius.max()), len(surface.face),
+               solid.nodes)
+        if self._bound_key != key:
+            smallest, largest = key[:2]
+            weight = timestep.node_weight_bound(solid.initial_position, surface.face,
+                                                smallest, largest, self.overlap)
+            per_sphere = timestep.contacts_per_sphere(solid.initial_position, surface.face,
+                                                      largest)
+            self._bound = (per_sphere, float(np.max(weight / solid.mass)))
+            self._bound_key = key
+        per_sphere, node = self._bound
+        omega_squared = (max(self.normal_stiffness, 3.5 * self.tangential_stiffness)
+                         * per_sphere / float(free.min())
+                         + max(self.normal_stiffness, self.tangential_stiffness) * node)
+        damping = math.sqrt(1.0 + self.damping_ratio**2) - self.damping_ratio
+        return 2.0 * damping / math.sqrt(omega_squared)
 
     def total_force(self, state: CoupledState) -> np.ndarray:
         """Sum of the contact forces on the spheres [N], shape (3,) (serial order)."""

@@ -33,9 +33,10 @@ import numpy as np
 from tqdm import tqdm
 
 from mesolab.core import Simulation, checkpoint
+from mesolab.coupling import _kernels
 from mesolab.coupling.contact import EnergyProbe, SurfaceContact, coupled_engines
 from mesolab.coupling.scenario import Scenario
-from mesolab.coupling.state import CoupledState
+from mesolab.coupling.state import CoupledState, boundary_faces
 from mesolab.dem import output as dem_output
 from mesolab.dem.engines import ContactLaw, WallMotion
 from mesolab.dem.packing import draw_radii, random_packing
@@ -43,7 +44,8 @@ from mesolab.dem.state import SphereState
 from mesolab.errors import InputError
 from mesolab.fem.engines import PrescribedMotion
 from mesolab.fem.mesh import box_mesh
-from mesolab.fem.runner import write_vtu
+from mesolab.fem.runner import build_mesh, write_vtu
+from mesolab.fem.scenario import MeshTable
 from mesolab.fem.state import elastic_state
 from mesolab.record.files import write_csv, write_json
 
@@ -80,18 +82,48 @@ def _law(scenario: Scenario) -> tuple[dict, float]:
             "friction_angle": table.friction_angle, "damping_ratio": table.damping_ratio}, shear
 
 
-def _outside_gap(position, radius, upper) -> np.ndarray:
-    """Gap [m] between each sphere and the block ``[0, upper]`` (< 0: overlapping)."""
-    outside = np.maximum(np.maximum(-position, position - upper), 0.0)
-    return np.linalg.norm(outside, axis=1) - radius
+def _outside_gap(position, radius, nodes, face) -> np.ndarray:
+    """Gap [m] between each sphere and the closed surface ``face`` of ``nodes`` (< 0:
+    overlapping, or the centre inside: its solid angle sum is 4 pi)."""
+    corners = nodes[face]                                            # (k, 3, 3)
+    gap = np.empty(len(position))
+    for i, centre in enumerate(position):
+        pair = np.column_stack([np.zeros(len(face), np.int32),
+                                np.arange(len(face), dtype=np.int32)])
+        distance = np.empty(len(face))
+        k = len(face)
+        _kernels.pair_geometry(centre[None], nodes, face, pair, np.empty((k, 3)),
+                               np.empty((k, 3)), distance, np.empty(k, np.int32),
+                               np.empty(k, bool))
+        # Van Oosterom and Strackee: solid angle of each triangle seen from the centre
+        a, b, c = (corners[:, j] - centre for j in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+        numerator = np.einsum("ij,ij->i", a, np.cross(b, c))
+        denominator = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+                       + np.einsum("ij,ij->i", a, c) * lb + np.einsum("ij,ij->i", b, c) * la)
+        inside = abs(2.0 * np.arctan2(numerator, denominator).sum()) > 2.0 * math.pi
+        gap[i] = -np.inf if inside else float(distance.min()) - radius
+    return gap
+
+
+def build_solid(table):
+    """The mesh of ``[solid]``: ``mesh`` read by :func:`mesolab.fem.read_mesh` (through
+    the FEM's own ``[mesh] file`` code, its messages naming ``solid.mesh``), or the box."""
+    if table.mesh is not None:
+        try:
+            return build_mesh(MeshTable(file=table.mesh))
+        except InputError as error:
+            raise InputError(str(error).replace("mesh.file", "solid.mesh", 1)) from None
+    return box_mesh(table.length, table.width, table.height, table.divisions, table.scheme)
 
 
 def prepare(scenario: Scenario) -> Prepared:
     """Build the solid, the spheres, the engines and the simulation (all input errors)."""
     table, kind, run = scenario.solid, scenario.test.type, scenario.run
-    mesh = box_mesh(table.length, table.width, table.height, table.divisions, table.scheme)
+    mesh = build_solid(table)
     solid = elastic_state(mesh, table.young_modulus, table.poisson_ratio, table.density)
-    upper = np.array([table.length, table.width, table.height])
+    lowest = float(solid.initial_position[:, 2].min())
+    size = float(np.ptp(solid.initial_position, axis=0).max())
     law_arguments, _ = _law(scenario)
     gravity = (0.0, 0.0, -scenario.test.gravity)
     default_damping = 0.0 if kind == "impact" else 0.3
@@ -101,7 +133,8 @@ def prepare(scenario: Scenario) -> Prepared:
     if kind == "impact":
         bodies = scenario.spheres
         position = np.array(bodies.positions, np.float64)
-        gap = _outside_gap(position, bodies.radius, upper)
+        gap = _outside_gap(position, bodies.radius, solid.initial_position,
+                           boundary_faces(solid.tetrahedra, solid.initial_position))
         if (gap <= 0).any():
             first = int(np.argmax(gap <= 0))
             raise InputError(f"spheres.positions[{first}] must lie outside the solid by more "
@@ -135,7 +168,7 @@ def prepare(scenario: Scenario) -> Prepared:
     supports = None
     if table.support == "base":
         held = np.zeros((solid.nodes, 3), bool)
-        held[np.abs(solid.initial_position[:, 2]) <= 1e-9 * table.height] = True
+        held[np.abs(solid.initial_position[:, 2] - lowest) <= 1e-9 * size] = True
         supports = PrescribedMotion(held, np.zeros((solid.nodes, 3)))
     probe = EnergyProbe(contact)
     engines = coupled_engines(contact, law, dem_margin=margin, gravity=gravity,

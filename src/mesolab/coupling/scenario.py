@@ -2,8 +2,9 @@
 ``[contact]``, ``[test]`` and ``[run]`` tables (SI units, angles in degrees).
 
 * ``[solid]``: the elastic block ``[0, length] x [0, width] x [0, height]`` meshed by
-  :func:`mesolab.fem.box_mesh`, its material, and ``support`` (``"free"``, or ``"base"``:
-  every node of the face ``z = 0`` held);
+  :func:`mesolab.fem.box_mesh`, or ``mesh = "file.msh"`` (any tetrahedral mesh that
+  :func:`mesolab.fem.read_mesh` reads; impact only), its material, and ``support``
+  (``"free"``, or ``"base"``: every node of the lowest ``z`` held);
 * ``[spheres]`` (``impact``): ``positions`` of the thrown spheres, one ``radius``,
   ``density`` and ``velocity``;
 * ``[packing]`` (``granular_load``): a seeded random packing of ``count`` spheres
@@ -30,13 +31,19 @@ from mesolab.errors import InputError
 TABLES = ("solid", "spheres", "packing", "contact", "test", "run")
 
 
-class SolidTable(Strict):
-    """``[solid]``: a meshed elastic block and its support."""
+BOX_KEYS = ("length", "width", "height", "divisions")
 
-    length: float = Field(gt=0, allow_inf_nan=False)
-    width: float = Field(gt=0, allow_inf_nan=False)
-    height: float = Field(gt=0, allow_inf_nan=False)
-    divisions: list[int]
+
+class SolidTable(Strict):
+    """``[solid]``: an elastic block meshed from the box keys, or any tetrahedral mesh
+    file (``mesh``: what :func:`mesolab.fem.read_mesh` reads; ``mesolab couple`` makes a
+    relative path relative to the scenario file), its material and its support."""
+
+    mesh: str | None = None
+    length: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    width: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    height: float | None = Field(default=None, gt=0, allow_inf_nan=False)
+    divisions: list[int] | None = None
     scheme: Literal["five", "six"] = "six"
     young_modulus: float = Field(gt=0, allow_inf_nan=False)
     poisson_ratio: float = Field(gt=-1, lt=0.5)
@@ -46,9 +53,19 @@ class SolidTable(Strict):
     @field_validator("divisions")
     @classmethod
     def _divisions(cls, value):
-        if len(value) != 3 or min(value) < 1 or max(value) > 200:
+        if value is not None and (len(value) != 3 or min(value) < 1 or max(value) > 200):
             raise ValueError("must be 3 integers in 1..200")
         return value
+
+    def check_source(self) -> None:
+        """InputError unless the table gives either ``mesh`` or all of the box keys."""
+        given = [key for key in BOX_KEYS if getattr(self, key) is not None]
+        if self.mesh is not None and given:
+            raise InputError(f"solid.{given[0]} does not apply with solid.mesh (the file "
+                             f"gives the solid; got {getattr(self, given[0])!r})")
+        missing = [key for key in BOX_KEYS if getattr(self, key) is None]
+        if self.mesh is None and missing:
+            raise InputError(f"solid.{missing[0]} is required (or give solid.mesh)")
 
 
 def _vector(value):
@@ -170,7 +187,13 @@ def load(data: dict) -> Scenario:
         raise InputError(f"[{bodies}] table is required by test.type = {kind!r} but missing")
     if other in data:
         raise InputError(f"[{other}] does not apply to test.type = {kind!r} (give [{bodies}])")
-    tables = {"solid": validate(SolidTable, data["solid"], prefix="solid"),
+    solid = validate(SolidTable, data["solid"], prefix="solid")
+    solid.check_source()
+    if kind == "granular_load" and solid.mesh is not None:
+        raise InputError("solid.mesh does not apply to test.type = 'granular_load' (its "
+                         "column's top face, base and middle third come from the box keys; "
+                         f"got {solid.mesh!r})")
+    tables = {"solid": solid,
               "contact": validate(ContactTable, data["contact"], prefix="contact"),
               "test": validate(TEST_TABLES[kind], test, prefix="test"),
               "run": validate(RunTable, data.get("run"), prefix="run")}

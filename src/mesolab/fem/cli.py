@@ -13,11 +13,11 @@ FEM runs use one thread unless ``--threads`` is given (:data:`NOTE` says why).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
+    beside_scenario,
     output_folder,
     quiet,
     show_progress,
@@ -50,9 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     with thread_count(args, one_by_default=True):
         scenario = load(read_toml(args.scenario))
-        if scenario.mesh.file is not None and not Path(scenario.mesh.file).is_absolute():
-            # a mesh named in a scenario file lies beside that file, wherever the run starts
-            scenario.mesh.file = str(Path(args.scenario).resolve().parent / scenario.mesh.file)
+        scenario.mesh.file = beside_scenario(args, scenario.mesh.file)
         out = output_folder(args, "fem")
         summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))
