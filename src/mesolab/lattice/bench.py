@@ -2,8 +2,8 @@
 
 Lattice: beam + spring updates per second and bytes per beam (springs included), 2D
 and 3D, with 1 and all threads. With ``--all`` also DIC points per second, silo cell
-updates per second, DEM contact updates per second and FEM element updates per second
-(one thread each; ``benchmarks/bench_dem.py`` and ``bench_fem.py`` measure more). The fuller study, with runs to failure and the projection of the
+updates per second, DEM contact updates per second, FEM element updates per second and
+the coupled DEM-FEM step (one thread each; ``benchmarks/bench_dem.py`` and ``bench_fem.py`` measure more). The fuller study, with runs to failure and the projection of the
 thesis's 1 mm 3D cube, is ``benchmarks/bench_lattice.py``.
 """
 
@@ -23,7 +23,7 @@ from mesolab.specimen.build import SpecimenConfig, build_specimen
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--all", action="store_true", help="also DIC, silo, DEM and FEM figures")
+    parser.add_argument("--all", action="store_true", help="also DIC, silo, DEM, FEM and DEM-on-FEM figures")
 
 
 def lattice_case(dimension: int, size, cell: float, dtype=np.float64, seed: int = 1):
@@ -88,6 +88,7 @@ def run(args) -> int:
         _silo_figure()
         _dem_figure()
         _fem_figure()
+        _coupling_figure()
     return 0
 
 
@@ -189,3 +190,16 @@ def _fem_figure(steps: int = 200, cells: int = 10) -> None:
     elements = setup.state.elements
     print(f"FEM: {elements * steps / elapsed / 1e6:,.2f} M tetrahedron updates/s "
           f"({elements} linear tetrahedra, whole explicit step, 1 thread)")
+
+
+def _coupling_figure(steps: int = 200, spheres: int = 3000) -> None:
+    from mesolab.coupling.bench import measure, slab_case
+
+    simulation, contact = slab_case(spheres)
+    result = _on_one_thread(lambda: measure(simulation, contact, steps))
+    total = result["dem"] + result["fem"] + result["coupling"]
+    print(f"DEM on FEM: {1e3 * total / steps:.3f} ms per step, "
+          f"{result['listed'] * steps / result['coupling'] / 1e6:,.2f} M sphere-surface "
+          f"pair updates/s ({spheres} spheres, "
+          f"{simulation.state.solid.elements} tetrahedra, {result['listed']:.0f} pairs "
+          f"listed, {result['touching']:.0f} touching, 1 thread)")
