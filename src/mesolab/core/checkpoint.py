@@ -108,6 +108,27 @@ def load(out: Path, scenario) -> tuple[dict, dict]:
     return arrays, meta
 
 
+def save_run(out: Path, simulation, scenario, model: str, loop: dict, rows, width: int) -> None:
+    """Checkpoint a :class:`~mesolab.core.simulation.Simulation` run whose records are one
+    table: the simulation's arrays (state, engine data, clock), the record rows (``rows``,
+    ``width`` columns, as ``loop.rows``) and the run loop's JSON-able ``loop`` dict, under
+    the scenario's echo and the ``model`` name (``"fem"``, ``"couple"``)."""
+    arrays = {**simulation.arrays(),
+              "loop.rows": np.array(rows, np.float64).reshape(-1, width)}
+    save(out, arrays, {"scenario": scenario_echo(scenario), "model": model, "loop": loop})
+
+
+def resume_run(out: Path, simulation, scenario, model: str, kind: str) -> tuple[list, dict]:
+    """Restore ``simulation`` from a :func:`save_run` checkpoint; returns the record rows
+    (tuples) and the loop dict. A checkpoint of another model is refused, naming ``kind``
+    (e.g. ``"an FEM"``)."""
+    arrays, meta = load(out, scenario)
+    if meta.get("model") != model:
+        raise InputError(f"{str(Path(out) / CHECKPOINT)!r} is not {kind} checkpoint")
+    simulation.restore(arrays)
+    return [tuple(row) for row in arrays["loop.rows"]], meta["loop"]
+
+
 def remove(out: Path) -> None:
     """Delete the checkpoint of a finished run (the results are complete)."""
     (Path(out) / CHECKPOINT).unlink(missing_ok=True)

@@ -347,20 +347,13 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
     rows = [_row(prepared, simulation, None)]
 
     def save():
-        arrays = {**simulation.arrays(),
-                  "loop.rows": np.array(rows, np.float64).reshape(-1, len(header))}
-        checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
-                                      "model": "couple", "loop": loop})
+        checkpoint.save_run(out, simulation, scenario, "couple", loop, rows, len(header))
         write_csv(out / "curve.csv", header, _csv_rows(rows))
 
     if resume:
-        arrays, meta = checkpoint.load(out, scenario)
-        if meta.get("model") != "couple":
-            raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not a coupled-run "
-                             "checkpoint")
-        simulation.restore(arrays)
-        rows = [tuple(row) for row in arrays["loop.rows"]]
-        loop.update(meta["loop"])
+        rows, saved = checkpoint.resume_run(out, simulation, scenario, "couple",
+                                            "a coupled-run")
+        loop.update(saved)
     elif 0 in prepared.snapshot_steps:
         loop["written"] += write_snapshots(out, state, 0)
     started = time.perf_counter()

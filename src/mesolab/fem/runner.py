@@ -147,19 +147,12 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         loop["written"].append(path.name)
 
     def save():
-        arrays = {**simulation.arrays(),
-                  "loop.rows": np.array(rows, np.float64).reshape(-1, len(header))}
-        checkpoint.save(out, arrays, {"scenario": checkpoint.scenario_echo(scenario),
-                                      "model": "fem", "loop": loop})
+        checkpoint.save_run(out, simulation, scenario, "fem", loop, rows, len(header))
         write_csv(out / "curve.csv", header, _csv_rows(rows))
 
     if resume:
-        arrays, meta = checkpoint.load(out, scenario)
-        if meta.get("model") != "fem":
-            raise InputError(f"{str(out / checkpoint.CHECKPOINT)!r} is not an FEM checkpoint")
-        simulation.restore(arrays)
-        rows = [tuple(row) for row in arrays["loop.rows"]]
-        loop.update(meta["loop"])
+        rows, saved = checkpoint.resume_run(out, simulation, scenario, "fem", "an FEM")
+        loop.update(saved)
     elif 0 in prepared.snapshot_steps:
         snapshot()
     started = time.perf_counter()
