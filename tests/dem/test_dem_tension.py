@@ -64,11 +64,12 @@ def pulled(strength=STRENGTH):
 
 @functools.cache
 def _pulled(strength):
-    out = Path(tempfile.mkdtemp(prefix="dem-tension-"))
     final_strain = {STRENGTH: 0.045, 2 * STRENGTH: 0.09}[strength]
-    summary = run_scenario(load(scenario_data(strength, final_strain=final_strain)), out)
-    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
-    broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
+    with tempfile.TemporaryDirectory(prefix="dem-tension-") as folder:  # read, then removed
+        out = Path(folder)
+        summary = run_scenario(load(scenario_data(strength, final_strain=final_strain)), out)
+        curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+        broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
     return summary, curve, broken
 
 

@@ -46,10 +46,11 @@ def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, **te
 @functools.cache
 def triaxial(friction=0.5, pressure=PRESSURE):
     """Run once per session; (summary, curve rows, consolidation rows)."""
-    out = Path(tempfile.mkdtemp(prefix="dem-triaxial-"))
-    summary = run_scenario(scenario(friction, pressure), out)
-    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
-    consolidation = np.loadtxt(out / "consolidation.csv", delimiter=",", skiprows=1)
+    with tempfile.TemporaryDirectory(prefix="dem-triaxial-") as folder:  # read, then removed
+        out = Path(folder)
+        summary = run_scenario(scenario(friction, pressure), out)
+        curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
+        consolidation = np.loadtxt(out / "consolidation.csv", delimiter=",", skiprows=1)
     return summary, curve, consolidation
 
 
