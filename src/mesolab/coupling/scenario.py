@@ -27,11 +27,9 @@ from pydantic import Field, field_validator
 
 from mesolab.config import Strict, validate
 from mesolab.errors import InputError
+from mesolab.fem.scenario import check_mesh_source
 
 TABLES = ("solid", "spheres", "packing", "contact", "test", "run")
-
-
-BOX_KEYS = ("length", "width", "height", "divisions")
 
 
 class SolidTable(Strict):
@@ -59,13 +57,7 @@ class SolidTable(Strict):
 
     def check_source(self) -> None:
         """InputError unless the table gives either ``mesh`` or all of the box keys."""
-        given = [key for key in BOX_KEYS if getattr(self, key) is not None]
-        if self.mesh is not None and given:
-            raise InputError(f"solid.{given[0]} does not apply with solid.mesh (the file "
-                             f"gives the solid; got {getattr(self, given[0])!r})")
-        missing = [key for key in BOX_KEYS if getattr(self, key) is None]
-        if self.mesh is None and missing:
-            raise InputError(f"solid.{missing[0]} is required (or give solid.mesh)")
+        check_mesh_source(self, "solid", "mesh")
 
 
 def _vector(value):

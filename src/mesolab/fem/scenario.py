@@ -28,6 +28,20 @@ TABLES = ("mesh", "material", "test", "run")
 BOX_KEYS = ("length", "width", "height", "divisions")
 
 
+def check_mesh_source(table, name: str, file_key: str) -> None:
+    """InputError unless the table ``[name]`` gives either a mesh file (``file_key``) or
+    all of the box keys (:data:`BOX_KEYS`), not both (``mesolab fem``'s ``[mesh]``,
+    ``mesolab couple``'s ``[solid]``)."""
+    file = getattr(table, file_key)
+    given = [key for key in BOX_KEYS if getattr(table, key) is not None]
+    if file is not None and given:
+        raise InputError(f"{name}.{given[0]} does not apply with {name}.{file_key} (the file "
+                         f"gives the mesh; got {getattr(table, given[0])!r})")
+    missing = [key for key in BOX_KEYS if getattr(table, key) is None]
+    if file is None and missing:
+        raise InputError(f"{name}.{missing[0]} is required (or give {name}.{file_key})")
+
+
 class MeshTable(Strict):
     """``[mesh]``: a structured beam ``length x width x height`` [m], or a mesh file."""
 
@@ -49,13 +63,7 @@ class MeshTable(Strict):
 
     def check_source(self) -> None:
         """InputError unless the table gives either ``file`` or all of the box's keys."""
-        given = [key for key in BOX_KEYS if getattr(self, key) is not None]
-        if self.file is not None and given:
-            raise InputError(f"mesh.{given[0]} does not apply with mesh.file (the file gives "
-                             f"the mesh; got {getattr(self, given[0])!r})")
-        missing = [key for key in BOX_KEYS if getattr(self, key) is None]
-        if self.file is None and missing:
-            raise InputError(f"mesh.{missing[0]} is required (or give mesh.file)")
+        check_mesh_source(self, "mesh", "file")
 
 
 class MaterialTable(Strict):
