@@ -17,13 +17,13 @@ STIFFNESS = 1.0e4
 
 def simulation(state, law=None, time_step=None, gravity=(0.0, 0.0, 0.0), local_damping=0.0,
                margin=1e-5, walls=None):
-    """A simulation of the standard engine list; ``time_step`` defaults to a tenth of the
-    critical one."""
+    """A simulation of the standard engine list; ``time_step`` defaults to 0.3 of the
+    critical one (a proven bound, about half the exact limit of a dense packing)."""
     law = law or ContactLaw(STIFFNESS, 0.5 * STIFFNESS)
     engines = standard_engines(law, margin, gravity=gravity, local_damping=local_damping,
                                walls=walls or WallMotion())
     if time_step is None:
-        time_step = 0.1 * law.critical_time_step(state)
+        time_step = 0.3 * law.critical_time_step(state)
     return Simulation(state, engines, time_step=time_step)
 
 

@@ -2,12 +2,13 @@
 
 The default test loads a small beam (150 spheres) in its elastic range only; the
 validation test breaks the example's beam (600 spheres, about 10 s) and checks where
-the crack starts. Numbers measured on the example's beam (seed 1; seeds 2 and 3 in the
-notes of :func:`test_crack_starts_at_the_bottom_of_mid_span`): peak 12.4 N at 3.2 mm
-deflection after 38 broken bonds, the first five broken bonds at 8 % of the depth and
-2.4 % of the span from mid-span, those broken by the peak 2.2 % of the span from it
-(median) and reaching 39 % of the depth; the force below 60 % of the peak 8 % of the
-peak deflection later.
+the crack starts. Numbers measured on the example's beam (seed 1, contact supports, the
+proven time step; seeds 2 and 3 in the notes of
+:func:`test_crack_starts_at_the_bottom_of_mid_span`): peak 12.6 N at 4.5 mm deflection
+after 77 broken bonds, the first five broken bonds at 3.6 % of the depth and 3.2 % of
+the span from mid-span, those broken by the peak 4.7 % of the span from it (median) and
+reaching 46 % of the depth; the force below 60 % of the peak 11 % of the peak
+deflection later.
 """
 
 from __future__ import annotations
@@ -129,9 +130,11 @@ def test_crack_starts_at_the_bottom_of_mid_span(tmp_path):
     offset < 10 % of the span; spread evenly between the supports it would be 25 %)
     and the crack has grown up from the bottom (90th percentile of their heights
     > 25 % of the depth). Brittle: within half the peak deflection more the force is
-    below 60 % of the peak. Measured on seeds 1, 2, 3: first breaks at 8, 6, 2 % of
-    the depth and 2.4, 6.6, 1.4 % of the span from mid-span; crack offsets 2.2, 7.2,
-    3.9 %; reach 39, 51, 66 %; below 60 % after 8, 3, 42 % more deflection."""
+    below 60 % of the peak. Measured on seeds 1, 2, 3 (2026-12-17, the proven time
+    step): first breaks at 3.6, 3.9, 6.3 % of the depth and 3.2, 1.5, 11.3 % of the
+    span from mid-span (seed 3's first five lie just outside this test's 10 %; the
+    test runs seed 1); crack offsets 4.7, 2.6, 3.2 %; reach 46, 38, 40 %; below 60 %
+    after 11, 2, 5 % more deflection."""
     summary = run_scenario(load(beam(count=600, final_strain=0.12)), tmp_path)
     curve = np.loadtxt(tmp_path / "curve.csv", delimiter=",", skiprows=1)
     assert summary["first_break_height"] < 0.25

@@ -265,7 +265,7 @@ def test_servo_wall_reaches_its_target_stress():
     target = 2000.0                                      # Pa on the 4 mm x 4 mm top wall
     area = 0.004**2
     law = ContactLaw(STIFFNESS, 0.5 * STIFFNESS)
-    dt = 0.1 * law.critical_time_step(state)
+    dt = 0.3 * law.critical_time_step(state)
     gain = 0.05 * area / (STIFFNESS * dt)                # m/s per Pa: a stable servo
     walls = WallMotion(servo_walls=[5], target_stress=target, gain=gain)
     sim = simulation(state, law, time_step=dt, gravity=(0, 0, -9.81), local_damping=0.5,

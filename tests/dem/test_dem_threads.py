@@ -28,7 +28,7 @@ def digest(threads):
                                      2600.0, box=(np.zeros(3), box))
     law = ContactLaw(1e4, 5e3, friction_angle=30, damping_ratio=0.1, tensile_strength=0.05,
                      cohesion=0.05)
-    sim = Simulation(state, standard_engines(law, 1e-4, local_damping=0.2), safety=0.3)
+    sim = Simulation(state, standard_engines(law, 1e-4, local_damping=0.2), safety=0.9)
     sim.run(1500)
     made = bond_pairs(state, 1.05, 1e-4)
     state.wall_position[5] = state.top()

@@ -39,7 +39,7 @@ def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, **te
                  "confining_pressure": pressure, "consolidation_friction_angle": 0.0,
                  "consolidation_tolerance": TOLERANCE, "strain_rate": 0.5,
                  "final_strain": final_strain, **test},
-        "run": {"safety": 0.3, "local_damping": 0.3, "record_every": 100, "snapshots": 0},
+        "run": {"safety": 0.9, "local_damping": 0.3, "record_every": 100, "snapshots": 0},
     })
 
 
@@ -113,8 +113,8 @@ def test_bad_triaxial_input_names_its_key():
         load({**data, "test": {k: v for k, v in data["test"].items() if v is not None}})
 
 
-@pytest.mark.parametrize("calls", [1500, 10500])      # consolidating; shearing
-def test_interrupted_triaxial_resumes_to_the_same_curve(tmp_path, monkeypatch, calls):
+@pytest.mark.parametrize("phase", ["consolidating", "shearing"])
+def test_interrupted_triaxial_resumes_to_the_same_curve(tmp_path, monkeypatch, phase):
     data = scenario(count=60, final_strain=0.01).model_dump(mode="json")
     path = tmp_path / "tri.toml"
     path.write_text("".join(
@@ -124,8 +124,9 @@ def test_interrupted_triaxial_resumes_to_the_same_curve(tmp_path, monkeypatch, c
     whole, parts = tmp_path / "whole", tmp_path / "parts"
     assert mesolab_main(["dem", str(path), "--out", str(whole), "--quiet"]) == 0
     summary = json.loads((whole / "summary.json").read_text())
-    consolidating = calls < summary["consolidation"]["end_step"]
-    assert consolidating == (calls == 1500) and calls < summary["steps"]
+    end = summary["consolidation"]["end_step"]
+    calls = 1500 if phase == "consolidating" else (end + summary["steps"]) // 2
+    assert (calls < end) == (phase == "consolidating") and calls < summary["steps"]
     restore = interrupt_after(monkeypatch, calls)
     assert mesolab_main(["dem", str(path), "--out", str(parts), "--quiet"]) == 130
     restore()

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from mesolab.core import Engine
-from mesolab.dem import _kernels
+from mesolab.dem import _kernels, timestep
 from mesolab.dem.contacts import rebuild_contacts
 from mesolab.dem.state import SphereState
 from mesolab.errors import InputError
@@ -107,21 +107,27 @@ class ContactLaw(Engine):
         self.bond_friction_angle = _finite(bond, "bond_friction_angle")
         if self.bond_friction_angle >= 90:
             raise InputError(f"bond_friction_angle must be < 90 degrees (got {bond})")
+        #: reach [m] of bonds still to be made (gap beyond r_i + r_j plus the breaking
+        #: stretch), counted by :meth:`critical_time_step` with the state's own bonds
+        self.bond_reach = 0.0
 
     def critical_time_step(self, state: SphereState) -> float:
-        """``sqrt(m_min / max(K_n, 3.5 K_s))`` [s].
+        """A proven bound below the leapfrog's stability limit of the contacts [s].
 
-        A mass ``m`` on a spring ``K`` is stable with central differences for
-        ``dt < 2 sqrt(m / K)``; a sphere among several contacts has higher modes, and
-        ``sqrt(m_min / K_n)`` (half that bound) is the usual DEM estimate. The
-        tangential spring also turns the sphere: translation plus rotation of a solid
-        sphere (I = 2/5 m r^2) see ``3.5 K_s``, which governs when K_s > K_n / 3.5.
+        :func:`mesolab.dem.timestep.critical_time_step`: ``2 (sqrt(1 + zeta^2) - zeta) /
+        sqrt(q_1 + q_2)``, ``q = z max(K_n, 3.5 K_s) / m`` over the free spheres with ``z``
+        the most contacts a sphere can have at once (spheres overlapping by at most 5 %
+        of the smallest radius), plus a small geometric term. It holds for any
+        arrangement of the spheres, so one value serves a whole run. Bonds that reach
+        across gaps raise ``z``: a run that bonds its packing after choosing the time
+        step sets :attr:`bond_reach` first.
         """
-        free = state.mass[~state.fixed]
-        if free.size == 0:
-            return math.inf
-        stiffness = max(self.normal_stiffness, 3.5 * self.tangential_stiffness)
-        return math.sqrt(float(free.min()) / stiffness)
+        return timestep.critical_time_step(
+            state, self.normal_stiffness, self.tangential_stiffness,
+            friction=math.tan(math.radians(self.friction_angle)),
+            bond_friction=math.tan(math.radians(self.bond_friction_angle)),
+            damping_ratio=self.damping_ratio, tensile_strength=self.tensile_strength,
+            cohesion=self.cohesion, reach=self.bond_reach)
 
     def apply(self, state: SphereState, simulation) -> None:
         friction = math.tan(math.radians(self.friction_angle))

@@ -109,6 +109,13 @@ def prepare(scenario: Scenario) -> Prepared:
                  else 10.0 * test.strain_rate * height)
         controller = walls = StressController(law.normal_stiffness, test.servo_fraction,
                                               speed)
+    if test.type in BONDED:
+        # the packing is bonded after settling, with the time step chosen now: count the
+        # bonds' reach (pairs up to interaction_range (r_i + r_j) apart, plus the stretch
+        # that breaks them) in the time-step bound from the start
+        law.bond_reach = ((scenario.material.interaction_range - 1.0) * 2.0
+                          * float(state.radius.max())
+                          + law.tensile_strength / law.normal_stiffness)
     engines = standard_engines(law, margin, gravity=(0.0, 0.0, -test.gravity),
                                local_damping=scenario.run.local_damping, walls=walls)
     simulation = Simulation(state, engines, time_step=scenario.run.time_step,

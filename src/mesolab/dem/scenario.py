@@ -178,8 +178,9 @@ class RunTable(Strict):
     """``[run]``: numerics, recording and checkpoints."""
 
     time_step: float | Literal["auto"] = "auto"
-    #: fraction of the critical time step used with time_step = "auto"
-    safety: float = Field(default=0.3, gt=0, le=1)
+    #: fraction of the critical time step (a proven bound, mesolab.dem.timestep) used
+    #: with time_step = "auto"
+    safety: float = Field(default=0.9, gt=0, le=1)
     #: Verlet margin as a fraction of the smallest radius
     margin: float = Field(default=0.1, gt=0, le=1)
     local_damping: float = Field(default=0.3, ge=0, lt=1)

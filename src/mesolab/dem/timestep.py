@@ -1,0 +1,176 @@
+"""A proven time-step bound of the sphere DEM's contact springs.
+
+Linearised about the current configuration, every contact c of spheres i and j (or of
+sphere i and a wall) stretches its springs by the relative displacement of its two
+contact points ``delta_c = u_i - u_j + (a_i theta_i + a_j theta_j) x n`` (arms ``a =
+r - overlap / 2``, as in :func:`mesolab.dem._kernels.pair_forces`) and stores ``1/2
+delta.K_c delta`` with ``K_c = K_n n n^T + K_s (I - n n^T)``. The central difference
+(leapfrog) is stable for ``dt < 2 / omega_max``, ``omega_max^2`` the largest eigenvalue
+of ``M^-1 K``. With mass-scaled unknowns ``y`` (``u = y / sqrt(m)``, ``theta = y' /
+sqrt(I)``) one sphere's end of a contact has the energy norm
+
+    |delta_i|_K^2 <= S_i |y_i|^2 / m_i,   S_i = max(K_n, K_s (1 + m_i a_i^2 / I_i)) + K_g
+
+(the normal direction sees ``K_n``; a tangential direction sees translation and
+rotation together, whose 2 x 2 block has the eigenvalue ``K_s (1 + m a^2 / I)``: 3.5
+``K_s`` for a solid sphere; ``K_g`` bounds the geometric stiffness ``|F| / d`` of a
+loaded contact turning with the spheres). Cauchy-Schwarz with weights ``1 / z`` (``z_i``
+the most contacts sphere i can have at once):
+
+    |delta_i + delta_j|_K^2 <= (z_i S_i / m_i + z_j S_j / m_j) (|y_i|^2 / z_i + |y_j|^2 / z_j)
+
+and summing over the contacts, each sphere's ``|y|^2`` appears at most ``z`` times:
+``omega_max^2 <= q_1 + q_2``, the two largest ``q = z S / m`` over the free spheres (a
+wall or a fixed sphere moves with the prescribed motion and adds nothing).
+
+``z_i`` is bounded for *any* arrangement of spheres, under these assumptions: radii at
+least ``r_min``; every two spheres overlap by at most ``overlap`` (default 5 %) of
+``r_min``; a bonded pair's centres are at most ``r_i + r_j + reach`` apart (``reach``:
+the largest gap a bond spans plus its breaking stretch ``F_n^min / K_n``). Shrink each
+neighbour j of sphere i by ``overlap r_min / 2``: the shrunk neighbours are disjoint.
+Inside each, take the ball of radius ``rho = r_min (1 - overlap / 2)`` that touches it
+from within at its point nearest to i's centre: these balls are disjoint too, and
+their centres lie on the rays from i's centre to the neighbours', at distances in
+``[R_lo, R_hi] = [r - overlap r_min / 2 + rho, r + reach + overlap r_min / 2 + rho]``.
+Two centres at distances ``R_1, R_2`` and at least ``2 rho`` apart subtend an angle
+whose cosine is at most ``(R_1^2 + R_2^2 - 4 rho^2) / (2 R_1 R_2)``; that function has
+no stationary point inside the square ``[R_lo, R_hi]^2`` and a minimum on each edge, so
+its largest value is at a corner, giving the smallest angle ``theta_min``. Caps of
+angular radius ``theta_min / 2`` about the neighbours' directions are disjoint on the
+unit sphere: ``z_sphere <= 2 / (1 - cos(theta_min / 2))`` (14 for equal spheres without
+overlap, where the kissing number is 12; 15 at a 5 % overlap). Box walls add one
+contact per axis, two where the two walls of an axis are closer than ``2 r_max``; no
+sphere has more sphere neighbours than there are other spheres.
+
+A dashpot of damping ratio ``zeta`` lowers the central difference's limit of a single
+spring to ``2 (sqrt(1 + zeta^2) - zeta) / omega``; that factor is applied (exact for
+one damped spring, not proven for the network's non-proportional damping).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: default largest overlap of two spheres, as a fraction of the smallest radius
+OVERLAP = 0.05
+
+
+def neighbour_bound(radius, smallest_radius: float, overlap: float = OVERLAP,
+                    reach: float = 0.0) -> np.ndarray:
+    """Most spheres of radius >= ``smallest_radius`` that can touch a sphere at once.
+
+    Parameters
+    ----------
+    radius : array_like, m
+        Radii of the spheres whose neighbours are counted.
+    smallest_radius : float, m
+        ``r_min``, the smallest radius of any neighbour.
+    overlap : float
+        Largest overlap of any two spheres, as a fraction of ``r_min`` (0 <= overlap < 1).
+    reach : float, m
+        Largest distance beyond ``r_i + r_j`` at which two centres still interact (a
+        bond's gap and stretch; 0 for plain contacts).
+
+    Returns
+    -------
+    ndarray of float
+        The bound ``floor(2 / (1 - cos(theta_min / 2)))`` of the module docstring.
+    """
+    if not 0.0 <= overlap < 1.0:
+        raise ValueError(f"overlap must be in [0, 1) (got {overlap})")
+    r = np.asarray(radius, dtype=np.float64)
+    a = float(smallest_radius)
+    rho = a * (1.0 - 0.5 * overlap)
+    low = r - 0.5 * overlap * a + rho
+    high = r + max(float(reach), 0.0) + 0.5 * overlap * a + rho
+
+    def cosine(first, second):
+        return (first * first + second * second - 4.0 * rho * rho) / (2.0 * first * second)
+
+    largest = np.maximum(np.maximum(cosine(low, low), cosine(low, high)), cosine(high, high))
+    half_angle = 0.5 * np.arccos(np.clip(largest, -1.0, 1.0))
+    # + 1e-9: a bound that is an integer up to rounding must not lose that integer;
+    # a reach so long that the angle vanishes bounds nothing (inf)
+    with np.errstate(divide="ignore"):
+        return np.floor(2.0 / (1.0 - np.cos(half_angle)) + 1e-9)
+
+
+def walls_per_sphere(wall_active, wall_position, largest_radius: float) -> int:
+    """Most box walls one sphere can touch at once: per axis, one active wall, or two
+    where the axis's two active walls are less than ``2 r_max`` apart."""
+    active = np.asarray(wall_active, bool).reshape(3, 2)
+    position = np.asarray(wall_position, np.float64).reshape(3, 2)
+    count = 0
+    for axis in range(3):
+        on_axis = int(active[axis].sum())
+        if on_axis == 2 and abs(position[axis, 1] - position[axis, 0]) >= 2.0 * largest_radius:
+            on_axis = 1
+        count += on_axis
+    return count
+
+
+def bond_reach(state, tensile_strength: float, normal_stiffness: float) -> float:
+    """Largest gap beyond ``r_i + r_j`` at which a bonded pair still interacts [m]: the
+    widest gap a bond spans at rest plus the stretch ``F_n^min / K_n`` that breaks it
+    (0 without bonds)."""
+    if not state.bonded.any():
+        return 0.0
+    pair = state.pair[state.bonded]
+    gap = state.rest_distance[state.bonded] - state.radius[pair[:, 0]] - state.radius[pair[:, 1]]
+    return max(float(gap.max()), 0.0) + tensile_strength / normal_stiffness
+
+
+def critical_time_step(state, normal_stiffness: float, tangential_stiffness: float,
+                       friction: float = 0.0, bond_friction: float = 0.0,
+                       damping_ratio: float = 0.0, tensile_strength: float = 0.0,
+                       cohesion: float = 0.0, reach: float = 0.0,
+                       overlap: float = OVERLAP) -> float:
+    """A proven bound below the leapfrog's stability limit of the contact network [s].
+
+    ``2 (sqrt(1 + zeta^2) - zeta) / sqrt(q_1 + q_2)`` with ``q = z S / m`` over the free
+    spheres (module docstring). It holds for every arrangement the spheres can take
+    under the stated assumptions, not only the current one, so one value serves a run.
+
+    Parameters
+    ----------
+    state : SphereState
+    normal_stiffness, tangential_stiffness : float, N/m
+        K_n and K_s of every contact (sphere-sphere and sphere-wall).
+    friction, bond_friction : float
+        ``tan(phi_c)`` and ``tan(phi_b)`` (they bound the shear force in ``K_g``).
+    damping_ratio : float
+        The normal dashpot's zeta.
+    tensile_strength, cohesion : float, N
+        The bond's F_n^min and c.
+    reach : float, m
+        Least bond reach to assume (bonds still to be made); the state's own bonds
+        (:func:`bond_reach`) count too.
+    overlap : float
+        Assumed largest overlap, fraction of the smallest radius.
+    """
+    free = ~state.fixed
+    if not free.any():
+        return math.inf
+    radius = state.radius
+    smallest, largest = float(radius.min()), float(radius.max())
+    reach = max(float(reach), bond_reach(state, tensile_strength, normal_stiffness))
+    # no sphere has more sphere neighbours than there are other spheres
+    neighbours = np.minimum(neighbour_bound(radius[free], smallest, overlap, reach),
+                            radius.size - 1)
+    contacts = neighbours + walls_per_sphere(state.wall_active, state.wall_position, largest)
+    # geometric stiffness |F| / d: the largest normal force (a bond's pull or the
+    # compression of the largest overlap) plus the largest shear force, over the
+    # shortest centre distance
+    compression = normal_stiffness * overlap * smallest
+    shear = max(cohesion + compression * bond_friction, compression * friction)
+    geometric = (max(tensile_strength, compression) + shear) / ((2.0 - overlap) * smallest)
+    arm = radius[free] + 0.5 * reach
+    mass, inertia = state.mass[free], state.inertia[free]
+    stiffness = np.maximum(normal_stiffness,
+                           tangential_stiffness * (1.0 + mass * arm**2 / inertia)) + geometric
+    share = np.sort(contacts * stiffness / mass)[::-1]
+    omega_squared = float(share[0] + (share[1] if share.size > 1 else 0.0))
+    damping = math.sqrt(1.0 + damping_ratio**2) - damping_ratio
+    return 2.0 * damping / math.sqrt(omega_squared)
