@@ -72,6 +72,27 @@ def test_auto_time_step_is_the_safety_fraction_of_the_critical_one():
     assert simulation.time_step == pytest.approx(0.1 * 2.0 / OMEGA)
 
 
+class AddedSpring(Spring):
+    """A second spring on the same mass: adds its force to the first one's."""
+
+    def apply(self, state, simulation):
+        state.force[:] -= self.stiffness * state.position
+
+
+@pytest.mark.parametrize("factor, bounded", [(0.98, True), (1.02, False)])
+def test_springs_of_several_engines_add_up_in_the_critical_time_step(factor, bounded):
+    # omega^2 = (k_1 + k_2) / m: 1 / sqrt(dt_1^-2 + dt_2^-2) is the exact limit, below
+    # either engine's own (min(dt_1, dt_2) would be 1.15 times too large here)
+    state = Oscillator(position=np.array([1.0]), velocity=np.array([0.0]), force=np.zeros(1))
+    engines = [Spring(STIFFNESS), AddedSpring(0.75 * STIFFNESS), SymplecticEuler()]
+    critical = Simulation(state, engines, time_step=1e-3).critical_time_step()
+    assert critical == pytest.approx(2.0 / math.sqrt(1.75 * STIFFNESS / state.mass), rel=1e-12)
+    simulation = Simulation(state, engines, time_step=factor * critical)
+    # below the limit the amplitude stays under 1 / sqrt(1 - (omega dt / 2)^2) = 5
+    simulation.run(20_000, stop=lambda sim: abs(sim.state.position[0]) > 100.0, check_every=10)
+    assert (abs(state.position[0]) < 10.0) == bounded
+
+
 def test_period_and_bounded_energy_of_the_oscillator():
     simulation = oscillator(time_step=0.002)
     crossings = []

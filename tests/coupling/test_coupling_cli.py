@@ -76,7 +76,7 @@ def data(**changes):
     ({"contact.friction_angle": 90.0}, "contact.friction_angle"),
     ({"test.type": "shear"}, "test.type"),
     ({"test.settle_time": 1.0}, "test.settle_time"),
-    ({"run.safety": 0.9}, "run.safety"),
+    ({"run.safety": 1.2}, "run.safety"),
     ({"run.time_step": 1.0}, "run.time_step"),
 ])
 def test_bad_values_name_their_key(change, key):
@@ -137,13 +137,14 @@ def test_interrupted_run_resumes_to_the_same_files(tmp_path, monkeypatch):
     path = write(tmp_path)
     whole, parts = tmp_path / "whole", tmp_path / "parts"
     assert cli_main([str(path), "--out", str(whole), "--quiet"]) == 0
+    middle = json.loads((whole / "summary.json").read_text())["steps"] // 2   # mid-impact
     original = NewtonIntegrator.apply
     seen = {"n": 0}
 
     def apply(self, state, simulation):
         original(self, state, simulation)
         seen["n"] += 1
-        if seen["n"] == 700:                      # mid-impact
+        if seen["n"] == middle:
             os.kill(os.getpid(), signal.SIGINT)
 
     monkeypatch.setattr(NewtonIntegrator, "apply", apply)

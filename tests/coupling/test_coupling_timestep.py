@@ -122,7 +122,8 @@ def test_contact_bound_is_below_the_exact_limit_of_a_dense_layer(shift):
     # measured: bound 2.52e-5 s, springs alone 5.96e-5 / 7.7e-5 s, coupled 5.78e-5 s
     assert bound <= springs
     fem = InternalForce().critical_time_step(solid)
-    assert min(fem, bound) / math.sqrt(2.0) <= coupled       # the safety <= 1/sqrt(2) claim
+    # the simulation's combined limit (the springs' omega^2 add) is below the exact one
+    assert 1.0 / math.sqrt(fem**-2 + bound**-2) <= coupled
     assert bound >= 0.3 * springs                             # and not far below it
 
 

@@ -29,8 +29,8 @@ class Simulation:
     engines : sequence of Engine
         Applied in this order once per step.
     time_step : float or "auto"
-        Explicit time step [s]. ``"auto"`` takes ``safety`` times the smallest
-        :meth:`Engine.critical_time_step` of the engines.
+        Explicit time step [s]. ``"auto"`` takes ``safety`` times
+        :meth:`critical_time_step`, which combines the engines' own limits.
     recorders : sequence of Recorder
         Called after the steps their triggers name.
     safety : float
@@ -63,8 +63,22 @@ class Simulation:
         self.wall_time = 0.0
 
     def critical_time_step(self) -> float:
-        """The smallest stable time step the engines allow [s] (``inf`` if none limits it)."""
-        return min(engine.critical_time_step(self.state) for engine in self.engines)
+        """The stable time step of all the engines' springs together [s] (``inf`` if no
+        engine limits it).
+
+        Each engine's limit ``dt_e = 2 / omega_e`` bounds the Rayleigh quotient of its
+        own stiffness over the whole system's masses by ``omega_e^2``; the stiffnesses
+        add, so ``omega^2 <= sum_e omega_e^2`` and the run is stable below ``1 /
+        sqrt(sum_e dt_e^-2)``. With one limiting engine that is its own limit; two equal
+        ones (spheres on a solid: contacts and elements) give ``1 / sqrt(2)`` of it.
+        """
+        limits = [engine.critical_time_step(self.state) for engine in self.engines]
+        limits = [limit for limit in limits if math.isfinite(limit)]
+        if not limits:
+            return math.inf
+        # scaled by the smallest limit: one limiting engine gives its own limit exactly
+        smallest = min(limits)
+        return smallest / math.sqrt(sum((smallest / limit) ** 2 for limit in limits))
 
     def advance(self) -> None:
         """One step: every engine in order, then the step count, the time, the recorders."""

@@ -199,10 +199,11 @@ class SurfaceContact(Engine):
         ``overlap`` of the smallest radius), ``m_k`` its lumped mass. The factor
         ``sqrt(1 + zeta^2) - zeta`` is the central difference's stability limit of a
         spring with the dashpot's damping ratio (velocity half a step behind). The FEM
-        elements' limit is the FEM engine's; with both, ``omega^2 <= omega_fem^2 +
-        omega_contact^2``, so a safety factor below ``1 / sqrt(2)`` of the smaller limit
-        stays stable. The bound depends on the initial surface and the radii only; it
-        is computed once per radius range.
+        elements' limit is the FEM engine's and the sphere-sphere contacts' the DEM
+        law's; ``omega^2 <= omega_fem^2 + omega_contact^2 + omega_dem^2``, which is how
+        :meth:`mesolab.core.Simulation.critical_time_step` combines them. The bound
+        depends on the initial surface and the radii only; it is computed once per
+        radius range.
         """
         spheres, solid, surface = state.spheres, state.solid, state.surface
         free = spheres.mass[~spheres.fixed]

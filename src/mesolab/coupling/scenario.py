@@ -133,8 +133,9 @@ class RunTable(Strict):
     """``[run]``: time step, damping, records and checkpoints."""
 
     time_step: float | None = Field(default=None, gt=0, allow_inf_nan=False)
-    #: fraction of the smallest critical time step when time_step is not given
-    safety: float = Field(default=0.5, gt=0, le=0.7)
+    #: fraction of the combined critical time step (the engines' omega^2 added, each a
+    #: proven bound) when time_step is not given
+    safety: float = Field(default=0.8, gt=0, le=1)
     #: Verlet margins, as a fraction of the smallest sphere radius
     margin: float = Field(default=0.1, gt=0, le=1)
     #: Cundall's local damping of the spheres; default 0 (impact), 0.3 (granular_load)

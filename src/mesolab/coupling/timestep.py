@@ -12,8 +12,10 @@ contacts, each node's mass among its contacts in proportion to ``w_ck / W_k``
 
 (3.5 = 1 + r^2 / I: a solid sphere's contact point moves 3.5 times as readily sideways;
 ``W_k`` replaces the ``w_k^2`` of one node's diagonal by its Gershgorin row sum). As
-``u.K u / u.M u`` adds, ``omega^2 <= omega_fem^2 + omega_contact^2``: a time step below
-``1 / sqrt(2)`` of the smaller of the two limits ``2 / omega`` is stable.
+``u.K u / u.M u`` adds, ``omega^2 <= omega_fem^2 + omega_contact^2 (+ omega_dem^2 of the
+sphere-sphere contacts, :mod:`mesolab.dem.timestep`)``: a time step below ``1 / sqrt(sum
+dt_e^-2)`` of the limits ``dt_e = 2 / omega_e`` is stable (the simulation's combined
+limit).
 
 ``N`` and ``W_k`` are bounded for *any* arrangement of spheres under these assumptions:
 
