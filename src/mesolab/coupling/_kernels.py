@@ -11,7 +11,7 @@ result is bit-identical for any thread count:
    vertex feature shared by several boundary faces is kept only once, and only where no
    incident face of that feature is closer (see the function);
 3. :func:`pair_forces` (one pair per iteration): the DEM contact law
-   (:func:`mesolab.dem._kernels._interaction`: linear ``K_n``, normal dashpot,
+   (:func:`mesolab.dem._kernels.contact_interaction`: linear ``K_n``, normal dashpot,
    incremental tangential spring with Coulomb friction) into the pair's own slot;
 4. :func:`gather_spheres` (one sphere per iteration): force and torque of its pairs;
 5. :func:`gather_nodes` (one node per iteration): ``-w_k F`` of its (pair, corner)
@@ -33,7 +33,7 @@ import numba
 import numpy as np
 from numba import prange
 
-from mesolab.dem._kernels import _interaction
+from mesolab.dem._kernels import contact_interaction
 
 FACE = 0
 
@@ -231,10 +231,10 @@ def pair_forces(sphere_position, sphere_velocity, angular_velocity, radius, sphe
         vc0 = sphere_velocity[s, 0] + w1 * n2 - w2 * n1 - surface0
         vc1 = sphere_velocity[s, 1] + w2 * n0 - w0 * n2 - surface1
         vc2 = sphere_velocity[s, 2] + w0 * n1 - w1 * n0 - surface2
-        _interaction(n0, n1, n2, vc0, vc1, vc2, overlap[p], overlap[p], shear, p, False,
-                     1.0 / mobility, normal_stiffness, tangential_stiffness, friction,
-                     no_bond, damping_ratio, no_bond, no_bond, time_step, contact_force,
-                     contact_moment)
+        contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap[p], overlap[p], shear, p, False,
+                            1.0 / mobility, normal_stiffness, tangential_stiffness, friction,
+                            no_bond, damping_ratio, no_bond, no_bond, time_step, contact_force,
+                            contact_moment)
 
 
 @numba.njit(cache=True, parallel=True)

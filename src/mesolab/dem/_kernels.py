@@ -244,12 +244,15 @@ def largest_displacement(position, reference):
 
 
 @numba.njit(cache=True, inline="always")
-def _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear, p, bonded,
-                 effective_mass, normal_stiffness, tangential_stiffness, friction,
-                 bond_friction, damping_ratio, tensile_strength, cohesion, time_step, force,
-                 moment):
+def contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear, p, bonded,
+                        effective_mass, normal_stiffness, tangential_stiffness, friction,
+                        bond_friction, damping_ratio, tensile_strength, cohesion, time_step,
+                        force, moment):
     """The contact law for one contact; writes ``force[p]``, ``moment[p]`` (= n x F_s)
     and the updated tangential displacement ``shear[p]``; returns the bond state.
+
+    The one law of every contact: sphere pairs and walls here, and the sphere-surface
+    contacts of :mod:`mesolab.coupling` (which call it from their own kernels).
 
     ``overlap`` is ``r_i + r_j - distance`` (a plain contact pushes only while it is
     > 0); ``bond_overlap`` is ``d0 - distance`` with the bond's equilibrium distance d0
@@ -379,11 +382,11 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
         vc2 = velocity[i, 2] - velocity[j, 2] + w0 * n1 - w1 * n0
         effective_mass = mass[i] * mass[j] / (mass[i] + mass[j])
         was_bonded = bonded[p]
-        bonded[p] = _interaction(n0, n1, n2, vc0, vc1, vc2, overlap,
-                                 rest_distance[p] - distance, shear, p, was_bonded,
-                                 effective_mass, normal_stiffness, tangential_stiffness,
-                                 friction, bond_friction, damping_ratio, tensile_strength,
-                                 cohesion, time_step, contact_force, contact_moment)
+        bonded[p] = contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap,
+                                        rest_distance[p] - distance, shear, p, was_bonded,
+                                        effective_mass, normal_stiffness, tangential_stiffness,
+                                        friction, bond_friction, damping_ratio, tensile_strength,
+                                        cohesion, time_step, contact_force, contact_moment)
         if was_bonded and not bonded[p]:
             rest_distance[p] = radius[i] + radius[j]
 
@@ -430,10 +433,10 @@ def wall_forces(position, velocity, angular_velocity, radius, mass, wall_contact
             vc1 -= wall_velocity[w]
         else:
             vc2 -= wall_velocity[w]
-        _interaction(n0, n1, n2, vc0, vc1, vc2, overlap, overlap, shear, q, False, mass[i],
-                     normal_stiffness, tangential_stiffness, friction, no_bond,
-                     damping_ratio, no_bond, no_bond, time_step, contact_force,
-                     contact_moment)
+        contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, overlap, shear, q, False, mass[i],
+                            normal_stiffness, tangential_stiffness, friction, no_bond,
+                            damping_ratio, no_bond, no_bond, time_step, contact_force,
+                            contact_moment)
 
 
 @numba.njit(cache=True, parallel=True)
