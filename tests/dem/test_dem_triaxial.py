@@ -68,10 +68,14 @@ def test_consolidation_brings_all_six_walls_to_the_confinement():
 
 @pytest.mark.parametrize("pressure", [PRESSURE, 4 * PRESSURE])
 def test_lateral_stress_stays_at_the_confinement_while_shearing(pressure):
+    """The servo walls hold the confinement while the packing shears: largest deviation
+    over seeds 1-8, 1.9-3.2 % at 5 kPa and 0.4-0.7 % at 20 kPa (slips in the stiffer-
+    relative packing at the lower pressure); a time step one rounding apart moved this
+    seed's 2.8 % to 3.3 %, so 5 % is the bound."""
     summary, curve, _ = triaxial(0.5, pressure)
     assert curve[-1, 1] == pytest.approx(0.05, abs=1e-4)              # sheared
     assert summary["peak_deviator_stress"] > pressure                 # loaded
-    np.testing.assert_allclose(curve[:, 4], pressure, rtol=0.03)
+    np.testing.assert_allclose(curve[:, 4], pressure, rtol=0.05)
 
 
 def test_peak_deviator_grows_with_the_contact_friction():
