@@ -81,11 +81,12 @@ def block(size=(0.02, 0.02, 0.01), divisions=(4, 4, 2), young_modulus=1e7, densi
 
 def impact(solid, position=(0.0105, 0.0095, 0.0125), velocity=(0.0, 0.0, -1.0),
            radius=0.002, density=7800.0, normal_stiffness=1e3, damping_ratio=0.0,
-           fixed_base=False, safety=0.3, margin=2e-4):
+           fixed_base=False, safety=0.3, margin=2e-4, dashpot_pulls=True):
     """A sphere thrown at ``solid``: (simulation, contact, probe)."""
     spheres = SphereState.from_spheres([position], radius, density, velocity=[velocity])
     state = CoupledState.build(spheres, solid)
-    contact = SurfaceContact(normal_stiffness, damping_ratio=damping_ratio, margin=margin)
+    contact = SurfaceContact(normal_stiffness, damping_ratio=damping_ratio, margin=margin,
+                             dashpot_pulls=dashpot_pulls)
     probe = EnergyProbe(contact, 1)
     supports = None
     if fixed_base:

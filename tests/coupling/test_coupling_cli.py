@@ -77,6 +77,7 @@ def data(**changes):
     ({"test.type": "shear"}, "test.type"),
     ({"test.settle_time": 1.0}, "test.settle_time"),
     ({"run.safety": 1.2}, "run.safety"),
+    ({"contact.dashpot_pulls": "often"}, "contact.dashpot_pulls"),
     ({"run.time_step": 1.0}, "run.time_step"),
 ])
 def test_bad_values_name_their_key(change, key):

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from coupling_reference import block, impact
+from dem_reference import pushing_only_restitution
 
 from mesolab.coupling.runner import prepare, run_prepared
 from mesolab.coupling.scenario import load
@@ -68,6 +69,21 @@ def test_stiff_heavy_fixed_block_gives_the_rigid_contact(damping_ratio):
     restitution = simulation.state.spheres.velocity[0, 2] / 1.0
     expected = math.exp(-damping_ratio * math.pi / math.sqrt(1 - damping_ratio**2))
     assert restitution == pytest.approx(expected, rel=0.01)  # measured -4e-6, -1.6e-4
+
+
+def test_a_contact_that_cannot_pull_gives_the_pushing_only_restitution():
+    # the DEM law's option through the coupling: the restitution of x'' = -max(K x +
+    # c x', 0) (Schwager and Pöschel 2007), here 0.6 of the pulling dashpot's loss
+    solid = block(young_modulus=1e10, density=1e6)
+    simulation, contact, probe = impact(solid, damping_ratio=0.2, fixed_base=True,
+                                        safety=0.3, dashpot_pulls=False)
+    mass = simulation.state.spheres.mass[0]
+    steps = int((0.0005 + 1.5 * math.pi * math.sqrt(mass / 1e3)) / simulation.time_step)
+    rows = run_impact(simulation, probe, steps)
+    restitution = simulation.state.spheres.velocity[0, 2] / 1.0
+    assert restitution == pytest.approx(pushing_only_restitution(0.2), rel=0.01)
+    assert restitution > math.exp(-0.2 * math.pi / math.sqrt(1 - 0.2**2)) + 0.02
+    assert min(row["contact_energy"] for row in rows) >= 0.0
 
 
 GRANULAR = {

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 
 def pairs_brute_force(position, radius, gap=0.0, factor=1.0):
@@ -43,6 +44,8 @@ def contact(n, relative_velocity, overlap, shear, bonded, effective_mass, law, d
     if not bonded:
         if overlap <= 0:
             return np.zeros(3), np.zeros(3), False
+        if not law.get("dashpot_pulls", True):
+            normal = max(normal, 0.0)
         limit = math.tan(math.radians(law["friction_angle"])) * max(normal, 0.0)
         if np.linalg.norm(tangential) > limit:
             tangential = tangential * limit / np.linalg.norm(tangential)
@@ -97,3 +100,17 @@ def forces(state, law, dt):
         force[i] += f
         torque[i] += np.cross(arm * n, f)
     return force, torque, shear, bonded, rest
+
+
+def pushing_only_restitution(zeta):
+    """Restitution of ``x'' = -max(x + 2 zeta x', 0)`` (time in 1 / omega): the contact
+    ends where the spring-dashpot force would turn to a pull (Schwager and Pöschel
+    2007); integrated by SciPy to 1e-12."""
+
+    def force_ends(_, y):
+        return y[0] + 2.0 * zeta * y[1]
+
+    force_ends.terminal, force_ends.direction = True, -1
+    solution = solve_ivp(lambda _, y: [y[1], -(y[0] + 2.0 * zeta * y[1])], (0.0, 10.0),
+                         [0.0, 1.0], events=force_ends, rtol=1e-12, atol=1e-14)
+    return -solution.y_events[0][0][1]

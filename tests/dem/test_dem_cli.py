@@ -75,6 +75,7 @@ def scenario_data(**changes):
     ({"material.friction_angle": 95.0}, "material.friction_angle"),
     ({"material.damping_ratio": 1.0}, "material.damping_ratio"),
     ({"material.stiffness": 1.0}, "material.stiffness"),
+    ({"material.dashpot_pulls": "often"}, "material.dashpot_pulls"),
     ({"test.type": "shear"}, "test.type"),
     ({"test.strain_rate": None}, "test"),
     ({"run.safety": 2.0}, "run.safety"),

@@ -62,11 +62,12 @@ def test_cell_list_handles_a_spread_out_cloud():
                                   pairs_brute_force(position, radius, 0.001))
 
 
-def test_contact_law_matches_reference():
+@pytest.mark.parametrize("dashpot_pulls", [True, False])
+def test_contact_law_matches_reference(dashpot_pulls):
     state = cluster()
     reference_force, reference_torque, reference_shear, reference_bonded, reference_rest = \
-        forces(state, LAW, 1e-6)
-    law = ContactLaw(**LAW)
+        forces(state, {**LAW, "dashpot_pulls": dashpot_pulls}, 1e-6)
+    law = ContactLaw(**LAW, dashpot_pulls=dashpot_pulls)
     law.apply(state, SimpleNamespace(time_step=1e-6))
     assert np.abs(reference_force).max() > 0.1 and (~reference_bonded).sum() > 0
     assert state.wall_force.max() > 0
@@ -78,6 +79,23 @@ def test_contact_law_matches_reference():
     np.testing.assert_array_equal(state.bonded, reference_bonded)
     assert (state.bonded != cluster().bonded).any()            # some bonds broke
     np.testing.assert_array_equal(state.rest_distance, reference_rest)
+
+
+def test_a_dashpot_that_cannot_pull_changes_only_the_separating_plain_contacts():
+    pulling, pushing = cluster(), cluster()
+    for state in (pulling, pushing):      # fast enough for the dashpot to beat the spring
+        state.velocity *= 1000.0
+    ContactLaw(**LAW).apply(pulling, SimpleNamespace(time_step=1e-6))
+    ContactLaw(**LAW, dashpot_pulls=False).apply(pushing, SimpleNamespace(time_step=1e-6))
+    branch = pulling.position[pulling.pair[:, 1]] - pulling.position[pulling.pair[:, 0]]
+    normal = branch / np.linalg.norm(branch, axis=1)[:, None]
+    compression = -np.einsum("ij,ij->i", pulling.contact_force, normal)
+    changed = np.any(pulling.contact_force != pushing.contact_force, axis=1)
+    # exactly the plain, touching pairs whose spring-dashpot force would pull
+    pulls = ~pulling.bonded & (pulling.contact_overlap > 0) & (compression < 0)
+    assert pulls.sum() > 0
+    np.testing.assert_array_equal(changed, pulls)
+    np.testing.assert_array_equal(pushing.contact_force[pulls], 0.0)
 
 
 def test_body_csr_lists_each_body_its_pairs_in_order():

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from dem_helpers import DENSITY, STIFFNESS, overlapping_cluster, simulation
+from dem_reference import pushing_only_restitution
 
 from mesolab.dem import ContactLaw, SphereState, WallMotion, bond_pairs
 
@@ -14,11 +15,13 @@ RADIUS = 0.001
 MASS = 4.0 / 3.0 * math.pi * RADIUS**3 * DENSITY
 
 
-def head_on(damping_ratio):
-    """Spheres of 1 and 1.5 mm approaching along x; returns per-step records."""
+def head_on(damping_ratio, dashpot_pulls=True, forces=None):
+    """Spheres of 1 and 1.5 mm approaching along x; returns per-step records (and the
+    pair's normal force, + compression, into the list ``forces`` if given)."""
     state = SphereState.from_spheres([[0, 0, 0], [0.0025 + 1e-5, 0, 0]], [RADIUS, 0.0015],
                                      DENSITY, velocity=[[0.1, 0, 0], [-0.05, 0, 0]])
-    law = ContactLaw(STIFFNESS, 0.5 * STIFFNESS, damping_ratio=damping_ratio)
+    law = ContactLaw(STIFFNESS, 0.5 * STIFFNESS, damping_ratio=damping_ratio,
+                     dashpot_pulls=dashpot_pulls)
     m1, m2 = state.mass
     effective = m1 * m2 / (m1 + m2)
     duration = math.pi * math.sqrt(effective / STIFFNESS) / math.sqrt(1 - damping_ratio**2)
@@ -29,6 +32,8 @@ def head_on(damping_ratio):
         momentum.append(state.mass @ state.velocity)
         touching.append(bool(len(state.pair)) and state.contact_overlap[0] > 0)
         energy.append(state.kinetic_energy())
+        if forces is not None and len(state.pair):
+            forces.append(-state.contact_force[0, 0])     # on sphere 0, pushed back: -x
     return sim, np.array(momentum), np.array(touching), np.array(energy), duration
 
 
@@ -43,6 +48,27 @@ def test_head_on_elastic_collision_conserves_momentum_and_energy():
     steps = np.count_nonzero(touching)
     assert abs(steps * sim.time_step - duration) <= 2 * sim.time_step   # pi sqrt(m/K_n)
     assert state.velocity[0, 0] < 0 < state.velocity[1, 0]      # they bounced
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.4])
+def test_a_dashpot_that_cannot_pull_gives_the_pushing_only_restitution(zeta):
+    forces = []
+    sim, momentum, touching, _, _ = head_on(zeta, dashpot_pulls=False, forces=forces)
+    assert not touching[-1]
+    approach = 0.1 + 0.05
+    separation = sim.state.velocity[1, 0] - sim.state.velocity[0, 0]
+    expected = pushing_only_restitution(zeta)
+    pulling = math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))
+    assert expected > pulling                     # no pull at the end: less energy lost
+    assert separation / approach == pytest.approx(expected, rel=5e-3)
+    assert min(forces) >= 0.0                     # it never pulled
+    assert np.abs(momentum - momentum[0]).max() < 1e-13 * MASS * 0.1
+
+
+def test_without_a_dashpot_the_pull_option_changes_nothing():
+    pulls, cannot = head_on(0.0), head_on(0.0, dashpot_pulls=False)
+    np.testing.assert_array_equal(pulls[0].state.velocity, cannot[0].state.velocity)
+    np.testing.assert_array_equal(pulls[0].state.position, cannot[0].state.position)
 
 
 @pytest.mark.parametrize("zeta", [0.1, 0.4])

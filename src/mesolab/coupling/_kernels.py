@@ -187,7 +187,7 @@ def select_contacts(radius, face, pair, sphere_offset, distance, feature, in_fro
 def pair_forces(sphere_position, sphere_velocity, angular_velocity, radius, sphere_mass,
                 node_velocity, node_mass, face, pair, weight, point, distance, active,
                 shear, normal_stiffness, tangential_stiffness, friction, damping_ratio,
-                time_step, contact_force, contact_moment, overlap):
+                dashpot_pulls, time_step, contact_force, contact_moment, overlap):
     """The DEM contact law for every active pair, into the pair's own slot.
 
     The surface acts as a body whose contact point moves with ``sum_k w_k v_k`` (the
@@ -233,8 +233,8 @@ def pair_forces(sphere_position, sphere_velocity, angular_velocity, radius, sphe
         vc2 = sphere_velocity[s, 2] + w0 * n1 - w1 * n0 - surface2
         contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap[p], overlap[p], shear, p, False,
                             1.0 / mobility, normal_stiffness, tangential_stiffness, friction,
-                            no_bond, damping_ratio, no_bond, no_bond, time_step, contact_force,
-                            contact_moment)
+                            no_bond, damping_ratio, dashpot_pulls, no_bond, no_bond, time_step,
+                            contact_force, contact_moment)
 
 
 @numba.njit(cache=True, parallel=True)

@@ -132,6 +132,9 @@ class SurfaceContact(Engine):
     damping_ratio : float
         zeta in [0, 1) of the normal dashpot ``2 zeta sqrt(m_eff K_n)`` on the relative
         normal velocity; ``m_eff = 1 / (1 / m_s + sum_k w_k^2 / m_k)``.
+    dashpot_pulls : bool
+        False: the contact only pushes (normal force clipped at 0), as
+        :class:`mesolab.dem.ContactLaw`'s option of the same name.
     margin : float, m
         Verlet margin of the broad phase (:func:`rebuild_surface`).
     overlap : float
@@ -141,7 +144,8 @@ class SurfaceContact(Engine):
 
     def __init__(self, normal_stiffness: float, tangential_stiffness: float = 0.0,
                  friction_angle: float = 0.0, damping_ratio: float = 0.0,
-                 margin: float = 1e-4, overlap: float = timestep.OVERLAP):
+                 dashpot_pulls: bool = True, margin: float = 1e-4,
+                 overlap: float = timestep.OVERLAP):
         self.normal_stiffness = _positive(normal_stiffness, "contact.normal_stiffness")
         self.tangential_stiffness = _positive(tangential_stiffness,
                                               "contact.tangential_stiffness", strict=False)
@@ -151,6 +155,7 @@ class SurfaceContact(Engine):
         self.damping_ratio = _positive(damping_ratio, "contact.damping_ratio", strict=False)
         if self.damping_ratio >= 1:
             raise InputError(f"contact.damping_ratio must be < 1 (got {damping_ratio})")
+        self.dashpot_pulls = bool(dashpot_pulls)
         self.margin = _positive(margin, "contact.margin")
         self.overlap = _positive(overlap, "contact.overlap", strict=False)
         if self.overlap >= 0.5:
@@ -181,8 +186,8 @@ class SurfaceContact(Engine):
             surface.weight, surface.point, surface.distance, surface.active, surface.shear,
             self.normal_stiffness, self.tangential_stiffness,
             math.tan(math.radians(self.friction_angle)), self.damping_ratio,
-            simulation.time_step, surface.contact_force, surface.contact_moment,
-            surface.overlap)
+            self.dashpot_pulls, simulation.time_step, surface.contact_force,
+            surface.contact_moment, surface.overlap)
         _kernels.gather_spheres(spheres.position, surface.sphere_offset, surface.point,
                                 surface.contact_force, spheres.force, spheres.torque)
         _kernels.gather_nodes(surface.node_offset, surface.node_entry, surface.weight,

@@ -79,7 +79,8 @@ def _law(scenario: Scenario) -> tuple[dict, float]:
     shear = (0.5 * table.normal_stiffness if table.tangential_stiffness is None
              else table.tangential_stiffness)
     return {"normal_stiffness": table.normal_stiffness, "tangential_stiffness": shear,
-            "friction_angle": table.friction_angle, "damping_ratio": table.damping_ratio}, shear
+            "friction_angle": table.friction_angle, "damping_ratio": table.damping_ratio,
+            "dashpot_pulls": table.dashpot_pulls}, shear
 
 
 def _outside_gap(position, radius, nodes, face) -> np.ndarray:

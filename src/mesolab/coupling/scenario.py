@@ -103,6 +103,8 @@ class ContactTable(Strict):
     tangential_stiffness: float | None = Field(default=None, ge=0, allow_inf_nan=False)
     friction_angle: float = Field(default=0.0, ge=0, lt=90)
     damping_ratio: float = Field(default=0.0, ge=0, lt=1)
+    #: false: contacts only push (the dashpot cannot pull)
+    dashpot_pulls: bool = True
 
 
 class ImpactTable(Strict):

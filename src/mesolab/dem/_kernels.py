@@ -246,8 +246,8 @@ def largest_displacement(position, reference):
 @numba.njit(cache=True, inline="always")
 def contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear, p, bonded,
                         effective_mass, normal_stiffness, tangential_stiffness, friction,
-                        bond_friction, damping_ratio, tensile_strength, cohesion, time_step,
-                        force, moment):
+                        bond_friction, damping_ratio, dashpot_pulls, tensile_strength,
+                        cohesion, time_step, force, moment):
     """The contact law for one contact; writes ``force[p]``, ``moment[p]`` (= n x F_s)
     and the updated tangential displacement ``shear[p]``; returns the bond state.
 
@@ -256,7 +256,10 @@ def contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear,
 
     ``overlap`` is ``r_i + r_j - distance`` (a plain contact pushes only while it is
     > 0); ``bond_overlap`` is ``d0 - distance`` with the bond's equilibrium distance d0
-    (Donzé-Hentz: the distance at bonding), used while the pair is bonded."""
+    (Donzé-Hentz: the distance at bonding), used while the pair is bonded. With
+    ``dashpot_pulls`` false a contact that is not bonded never pulls: its normal force
+    is ``max(K_n overlap + dashpot, 0)`` (the dashpot would otherwise attract the
+    spheres as they separate)."""
     # the tangential displacement stays in the current tangent plane: project it and
     # keep its length (the contact plane turned with the spheres)
     u0, u1, u2 = shear[p, 0], shear[p, 1], shear[p, 2]
@@ -296,6 +299,8 @@ def contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear,
                 moment[p, axis] = 0.0
                 shear[p, axis] = 0.0
             return False
+        if not dashpot_pulls and normal < 0.0:
+            normal = 0.0                  # separating faster than the spring relaxes
         limit = friction * max(normal, 0.0)       # Coulomb: |F_s| <= F_n tan(phi_c)
         if magnitude > limit:
             scale = limit / magnitude
@@ -321,7 +326,7 @@ def contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, bond_overlap, shear,
 @numba.njit(cache=True, parallel=True)
 def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear, bonded,
                 rest_distance, normal_stiffness, tangential_stiffness, friction, bond_friction,
-                damping_ratio, tensile_strength, cohesion, time_step,
+                damping_ratio, dashpot_pulls, tensile_strength, cohesion, time_step,
                 contact_force, contact_moment, contact_overlap):
     """Force of every sphere pair into its own slot (Eq. 2.2, Fig. 2.4).
 
@@ -346,6 +351,8 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
         ``tan(phi_c)`` of contacts and ``tan(phi_b)`` of bonds.
     damping_ratio : float
         Normal viscous damping ratio zeta (dashpot ``2 zeta sqrt(m_eff K_n)``).
+    dashpot_pulls : bool
+        False: a contact that is not bonded never pulls (normal force clipped at 0).
     tensile_strength, cohesion : float, N
         F_n^min and the cohesion of the bond criterion.
     time_step : float, s
@@ -385,8 +392,9 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
         bonded[p] = contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap,
                                         rest_distance[p] - distance, shear, p, was_bonded,
                                         effective_mass, normal_stiffness, tangential_stiffness,
-                                        friction, bond_friction, damping_ratio, tensile_strength,
-                                        cohesion, time_step, contact_force, contact_moment)
+                                        friction, bond_friction, damping_ratio, dashpot_pulls,
+                                        tensile_strength, cohesion, time_step, contact_force,
+                                        contact_moment)
         if was_bonded and not bonded[p]:
             rest_distance[p] = radius[i] + radius[j]
 
@@ -394,8 +402,8 @@ def pair_forces(position, velocity, angular_velocity, radius, mass, pair, shear,
 @numba.njit(cache=True, parallel=True)
 def wall_forces(position, velocity, angular_velocity, radius, mass, wall_contact,
                 wall_position, wall_velocity, shear, normal_stiffness, tangential_stiffness,
-                friction, damping_ratio, time_step, contact_force, contact_moment,
-                contact_overlap):
+                friction, damping_ratio, dashpot_pulls, time_step, contact_force,
+                contact_moment, contact_overlap):
     """Force of every sphere-wall contact on its sphere, into the contact's own slot.
 
     The wall acts as Donzé's mirror sphere (App. B.2): the same K_n, K_s and friction,
@@ -435,8 +443,8 @@ def wall_forces(position, velocity, angular_velocity, radius, mass, wall_contact
             vc2 -= wall_velocity[w]
         contact_interaction(n0, n1, n2, vc0, vc1, vc2, overlap, overlap, shear, q, False, mass[i],
                             normal_stiffness, tangential_stiffness, friction, no_bond,
-                            damping_ratio, no_bond, no_bond, time_step, contact_force,
-                            contact_moment)
+                            damping_ratio, dashpot_pulls, no_bond, no_bond, time_step,
+                            contact_force, contact_moment)
 
 
 @numba.njit(cache=True, parallel=True)

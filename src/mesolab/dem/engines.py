@@ -87,12 +87,18 @@ class ContactLaw(Engine):
         F_n^min and c of the bond criterion (used by bonded pairs only).
     bond_friction_angle : float, degrees, optional
         phi_b of the bond envelope (default: ``friction_angle``).
+    dashpot_pulls : bool
+        True (default): the linear spring-dashpot as it stands, whose dashpot pulls the
+        spheres together near the end of a damped contact (the model of the restitution
+        ``exp(-zeta pi / sqrt(1 - zeta^2))``). False: a contact that is not bonded only
+        pushes, ``F_n = max(K_n overlap + dashpot, 0)``, and ends when that force does
+        (Schwager and Pöschel 2007); bonds are not affected.
     """
 
     def __init__(self, normal_stiffness: float, tangential_stiffness: float,
                  friction_angle: float = 30.0, damping_ratio: float = 0.0,
                  tensile_strength: float = 0.0, cohesion: float = 0.0,
-                 bond_friction_angle: float | None = None):
+                 bond_friction_angle: float | None = None, dashpot_pulls: bool = True):
         self.normal_stiffness = _finite(normal_stiffness, "normal_stiffness", strict=True)
         self.tangential_stiffness = _finite(tangential_stiffness, "tangential_stiffness")
         self.friction_angle = _finite(friction_angle, "friction_angle")
@@ -107,6 +113,7 @@ class ContactLaw(Engine):
         self.bond_friction_angle = _finite(bond, "bond_friction_angle")
         if self.bond_friction_angle >= 90:
             raise InputError(f"bond_friction_angle must be < 90 degrees (got {bond})")
+        self.dashpot_pulls = bool(dashpot_pulls)
         #: reach [m] of bonds still to be made (gap beyond r_i + r_j plus the breaking
         #: stretch), counted by :meth:`critical_time_step` with the state's own bonds
         self.bond_reach = 0.0
@@ -137,14 +144,14 @@ class ContactLaw(Engine):
             state.mass, state.pair, state.shear, state.bonded, state.rest_distance,
             self.normal_stiffness,
             self.tangential_stiffness, friction, math.tan(math.radians(self.bond_friction_angle)),
-            self.damping_ratio, self.tensile_strength, self.cohesion, dt,
+            self.damping_ratio, self.dashpot_pulls, self.tensile_strength, self.cohesion, dt,
             state.contact_force, state.contact_moment, state.contact_overlap)
         _kernels.wall_forces(
             state.position, state.velocity, state.angular_velocity, state.radius,
             state.mass, state.wall_contact, state.wall_position, state.wall_velocity,
             state.wall_shear, self.normal_stiffness, self.tangential_stiffness, friction,
-            self.damping_ratio, dt, state.wall_contact_force, state.wall_contact_moment,
-            state.wall_overlap)
+            self.damping_ratio, self.dashpot_pulls, dt, state.wall_contact_force,
+            state.wall_contact_moment, state.wall_overlap)
         _kernels.gather_forces(
             state.radius, state.pair, state.contact_force, state.contact_moment,
             state.contact_overlap, state.body_offset, state.body_entry, state.wall_offset,

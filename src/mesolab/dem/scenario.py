@@ -78,6 +78,8 @@ class MaterialTable(Strict):
     cohesion: float = Field(default=0.0, ge=0)
     bond_friction_angle: float | None = Field(default=None, ge=0, lt=90)
     interaction_range: float = Field(default=1.0, ge=1, le=2)
+    #: false: contacts that are not bonded only push (the dashpot cannot pull)
+    dashpot_pulls: bool = True
 
     @property
     def cohesive(self) -> bool:
@@ -91,7 +93,8 @@ class MaterialTable(Strict):
         return {"normal_stiffness": self.normal_stiffness,
                 "tangential_stiffness": tangential, "friction_angle": self.friction_angle,
                 "damping_ratio": self.damping_ratio, "tensile_strength": self.tensile_strength,
-                "cohesion": self.cohesion, "bond_friction_angle": self.bond_friction_angle}
+                "cohesion": self.cohesion, "bond_friction_angle": self.bond_friction_angle,
+                "dashpot_pulls": self.dashpot_pulls}
 
 
 class LoadingTable(Strict):
