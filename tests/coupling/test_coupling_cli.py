@@ -6,6 +6,7 @@ import copy
 import json
 import os
 import signal
+from pathlib import Path
 
 import meshio
 import pytest
@@ -208,3 +209,15 @@ def test_granular_load_refuses_a_mesh_file():
     with pytest.raises(InputError, match=r"^solid.mesh does not apply to test.type = "
                                          r"'granular_load' \(its column's top face"):
         load(table)
+
+
+def test_a_single_balls_large_overlap_is_reported_without_a_warning(tmp_path):
+    """The impact example's ball overlaps the block by a quarter of its radius (v
+    sqrt(m / K_n) = 0.25 r): reported, but no warning, since one sphere's contacts are
+    counted without the bounds' 5 % assumption (the granular example's packing is
+    checked in the validation tests: 2.7 %)."""
+    out = tmp_path / "impact"
+    path = Path(__file__).parents[2] / "examples" / "coupling" / "impact.toml"
+    assert cli_main([str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert 0.2 < summary["largest_overlap"] < 0.3 and "warnings" not in summary

@@ -113,10 +113,12 @@ def test_frictionless_spheres_rest_their_weight_on_the_column(tmp_path):
 @pytest.mark.validation
 def test_example_packing_rests_on_the_column(tmp_path):
     # examples/coupling/granular_load.toml: 120 frictional spheres; the column and the
-    # walls' friction carry the weight together (measured 0.997), the mid-third strain is
-    # F / (E A) of the column's share (measured 1.011). The walls' share is locked-in
-    # friction whose sign depends on the settling history (measured -1.2 % of the
-    # weight at dt 1.07e-5 s, +0.9 % at 5.3e-6 s): only its size is bounded
+    # walls' friction carry the weight together (measured 0.997; 1.0000 at dt 9.39e-6
+    # s), the mid-third strain is F / (E A) of the column's share (measured 1.011;
+    # 0.996). The walls' share is locked-in friction whose sign depends on the settling
+    # history (measured -1.2 % of the weight at dt 1.07e-5 s, +0.9 % at 5.3e-6 s, +1.3 %
+    # at 9.39e-6 s): only its size is bounded. The overlaps stay within the time-step
+    # bound's 5 % (measured 2.7 %), so no warning
     from pathlib import Path
 
     from mesolab.config import read_toml
@@ -128,3 +130,4 @@ def test_example_packing_rests_on_the_column(tmp_path):
     assert abs(summary["wall_force"]) < 0.05 * summary["weight"]
     assert summary["balance_ratio"] == pytest.approx(1.0, abs=0.01)
     assert summary["strain_ratio"] == pytest.approx(1.0, abs=0.03)
+    assert summary["largest_overlap"] < 0.05 and "warnings" not in summary

@@ -191,3 +191,25 @@ def test_resume_refuses_another_scenario(tmp_path, monkeypatch):
     monkeypatch.setattr(NewtonIntegrator, "apply", original)
     other = write(tmp_path, TINY.replace("seed = 3", "seed = 4"), "other.toml")
     assert main([str(other), "--out", str(out), "--quiet", "--resume"]) == 2
+
+
+def test_overlaps_beyond_the_time_step_bounds_assumption_are_reported(tmp_path, capsys):
+    """The proven time step assumes overlaps of at most 5 % of the smallest radius: the
+    summary gives the largest one seen and the bound at that overlap, and a run whose
+    time step that bound does not cover warns (once, in the summary and on stderr)."""
+    short = TINY.replace("final_strain = 0.1", "final_strain = 0.02")
+    assert main([str(write(tmp_path, short)), "--out", str(tmp_path / "stiff"),
+                 "--quiet"]) == 0
+    stiff = json.loads((tmp_path / "stiff" / "summary.json").read_text())
+    assert 0.0 < stiff["largest_overlap"] < 0.05 and "warnings" not in stiff
+    assert stiff["critical_time_step_at_largest_overlap"] == stiff["critical_time_step"]
+    soft = short.replace("normal_stiffness = 1.0e3", "normal_stiffness = 2.0")
+    capsys.readouterr()
+    assert main([str(write(tmp_path, soft, "soft.toml")), "--out", str(tmp_path / "soft"),
+                 "--quiet"]) == 0
+    summary = json.loads((tmp_path / "soft" / "summary.json").read_text())
+    assert summary["largest_overlap"] > 0.05
+    assert summary["critical_time_step_at_largest_overlap"] < summary["time_step"]
+    assert len(summary["warnings"]) == 1
+    assert "proven critical time step" in summary["warnings"][0]
+    assert capsys.readouterr().err.count("warning: spheres overlapped") == 1

@@ -215,7 +215,7 @@ class SurfaceContact(Engine):
         if free.size == 0 or len(surface.face) == 0:
             return math.inf
         key = (float(spheres.radius.min()), float(spheres.radius.max()), len(surface.face),
-               solid.nodes)
+               solid.nodes, self.overlap)
         if self._bound_key != key:
             smallest, largest = key[:2]
             weight = timestep.node_weight_bound(solid.initial_position, surface.face,

@@ -38,6 +38,7 @@ from mesolab.coupling.contact import EnergyProbe, SurfaceContact, coupled_engine
 from mesolab.coupling.scenario import Scenario
 from mesolab.coupling.state import CoupledState, boundary_faces
 from mesolab.dem import output as dem_output
+from mesolab.dem import timestep as dem_timestep
 from mesolab.dem.engines import ContactLaw, WallMotion
 from mesolab.dem.packing import draw_radii, random_packing
 from mesolab.dem.state import SphereState
@@ -344,8 +345,16 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
     simulation = prepared.simulation
     state = simulation.state
     header = prepared.header
-    loop = {"wall": 0.0, "written": []}
+    loop = {"wall": 0.0, "written": [], "largest_overlap": 0.0}
     rows = [_row(prepared, simulation, None)]
+
+    def watch_overlaps():
+        # the time-step bounds assume overlaps <= 5 % of r_min (spheres and surface)
+        surface = state.surface.overlap[state.surface.active]
+        now = dem_timestep.largest_overlap(state.spheres)
+        if surface.size:
+            now = max(now, float(surface.max()) / float(state.spheres.radius.min()))
+        loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0), now)
 
     def save():
         checkpoint.save_run(out, simulation, scenario, "couple", loop, rows, len(header))
@@ -372,6 +381,7 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
                 simulation.run(chunk)
                 if simulation.step % every == 0:
                     rows.append(_row(prepared, simulation, prepared.probe.last))
+                    watch_overlaps()
                 elif simulation.step == prepared.steps:
                     rows.append(_row(prepared, simulation, None))
                 if simulation.step in prepared.snapshot_steps:
@@ -396,10 +406,19 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         "time_step": simulation.time_step,
         "critical_time_step": simulation.critical_time_step(),
         "surface_rebuilds": prepared.contact.rebuilds,
+        "largest_overlap": float(loop.get("largest_overlap", 0.0)),
         **results,
         "snapshots": loop["written"],
         "wall_time_s": wall,
     }
+    # the bound assumed overlaps of at most 5 % of r_min: at the largest one seen
+    verified = dem_timestep.verified_time_step(simulation, summary["largest_overlap"])
+    summary["critical_time_step_at_largest_overlap"] = verified
+    warning = dem_timestep.overlap_warning(summary["largest_overlap"], simulation.time_step,
+                                     verified, state.spheres.count)
+    if warning:
+        summary["warnings"] = [warning]
+        print(f"mesolab couple: warning: {warning}", file=sys.stderr)
     write_json(out / "summary.json", summary)
     checkpoint.remove(out)
     return summary

@@ -114,6 +114,8 @@ class ContactLaw(Engine):
         if self.bond_friction_angle >= 90:
             raise InputError(f"bond_friction_angle must be < 90 degrees (got {bond})")
         self.dashpot_pulls = bool(dashpot_pulls)
+        #: largest overlap the time-step bound assumes, fraction of the smallest radius
+        self.overlap = timestep.OVERLAP
         #: reach [m] of bonds still to be made (gap beyond r_i + r_j plus the breaking
         #: stretch), counted by :meth:`critical_time_step` with the state's own bonds
         self.bond_reach = 0.0
@@ -134,7 +136,7 @@ class ContactLaw(Engine):
             friction=math.tan(math.radians(self.friction_angle)),
             bond_friction=math.tan(math.radians(self.bond_friction_angle)),
             damping_ratio=self.damping_ratio, tensile_strength=self.tensile_strength,
-            cohesion=self.cohesion, reach=self.bond_reach)
+            cohesion=self.cohesion, reach=self.bond_reach, overlap=self.overlap)
 
     def apply(self, state: SphereState, simulation) -> None:
         friction = math.tan(math.radians(self.friction_angle))

@@ -37,6 +37,7 @@ The run is deterministic: a resumed run writes the same ``curve.csv`` (every flo
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.core import Every, Recorder, Simulation, checkpoint
-from mesolab.dem import bending, output, tension, triaxial
+from mesolab.dem import bending, output, tension, timestep, triaxial
 from mesolab.dem.contacts import bond_pairs
 from mesolab.dem.engines import ContactLaw, StressController, WallMotion, standard_engines
 from mesolab.dem.packing import draw_radii, random_packing
@@ -204,7 +205,7 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         planned = sorted({int(round(step)) for step in spacing})
     loop = {"phase": "settle", "height0": None, "volume0": None, "bonds": 0, "written": [],
             "wall": 0.0, "snapshot_steps": planned, "end": total, "streak": 0, "gripped": None,
-            "consolidation": None}
+            "consolidation": None, "largest_overlap": 0.0}
     rows = {name: [] for name in COLUMNS}
     curve_name = CURVE_TABLE.get(kind, "curve")
 
@@ -218,6 +219,9 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
             loop["written"].append(name)
 
     def record(sim: Simulation) -> None:
+        # the time-step bound assumes small overlaps: watch them at every record
+        loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0),
+                                      timestep.largest_overlap(sim.state))
         if loop["phase"] == "settle":
             rows["settling"].append(_settling_row(sim))
         elif loop["phase"] == "consolidate":
@@ -370,6 +374,14 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         plot_curve(out / "curve.png", curve[:, 1] * x_scale, curve[:, 2],
                    title=f"{title}, {state.count} spheres", xlabel=xlabel, ylabel=ylabel,
                    scale=y_scale)
+    # the bound assumed overlaps of at most 5 % of r_min: at the largest one seen
+    verified = timestep.verified_time_step(simulation, summary["largest_overlap"])
+    summary["critical_time_step_at_largest_overlap"] = verified
+    warning = timestep.overlap_warning(summary["largest_overlap"], simulation.time_step,
+                                     verified, state.count)
+    if warning:
+        summary["warnings"] = [warning]
+        print(f"mesolab dem: warning: {warning}", file=sys.stderr)
     write_json(out / "summary.json", summary)
     checkpoint.remove(out)
     return summary
@@ -396,6 +408,8 @@ def summarise(scenario: Scenario, prepared: Prepared, loop: dict, curve: np.ndar
         "settle_steps": prepared.settle_steps,
         "time_step": simulation.time_step,
         "critical_time_step": simulation.critical_time_step(),
+        # the largest overlap seen at the records, fraction of r_min (the bound's 5 %)
+        "largest_overlap": float(loop.get("largest_overlap", 0.0)),
         "simulated_time_s": simulation.time,
         "wall_time_s": loop["wall"],
         "final_kinetic_energy": state.kinetic_energy(),

@@ -174,3 +174,46 @@ def critical_time_step(state, normal_stiffness: float, tangential_stiffness: flo
     omega_squared = float(share[0] + (share[1] if share.size > 1 else 0.0))
     damping = math.sqrt(1.0 + damping_ratio**2) - damping_ratio
     return 2.0 * damping / math.sqrt(omega_squared)
+
+
+def largest_overlap(state) -> float:
+    """The largest overlap of any touching pair or sphere and wall now, as a fraction
+    of the smallest radius (the bound's assumption is that it stays <= ``OVERLAP``)."""
+    largest = 0.0
+    for overlap in (state.contact_overlap, state.wall_overlap):
+        if overlap.size:
+            largest = max(largest, float(overlap.max()))
+    return largest / float(state.radius.min()) if state.count else 0.0
+
+
+def verified_time_step(simulation, largest: float) -> float:
+    """The simulation's combined critical time step [s] with every engine's assumed
+    largest overlap raised to ``largest`` (fraction of r_min) where that is more: the
+    bound a run's observed overlaps call for. Engines that assume one have an
+    ``overlap`` attribute (``ContactLaw``, the coupling's ``SurfaceContact``; reached
+    through adapters that wrap an ``engine``)."""
+    changed = []
+    for engine in simulation.engines:
+        target = getattr(engine, "engine", engine)
+        if hasattr(target, "overlap") and target.overlap < largest:
+            changed.append((target, target.overlap))
+            target.overlap = min(float(largest), 0.45)
+    try:
+        return simulation.critical_time_step()
+    finally:
+        for target, assumed in changed:
+            target.overlap = assumed
+
+
+def overlap_warning(largest: float, time_step: float, verified: float,
+                    spheres: int) -> str | None:
+    """The warning for a run of ``spheres`` spheres whose largest overlap ``largest``
+    (fraction of r_min) calls for a bound ``verified`` [s] below its ``time_step``; None
+    when the time step is within it, or for a single sphere, whose contacts the bounds
+    count without the overlap (one on a convex solid, one per wall axis)."""
+    if time_step <= verified or spheres <= 1:
+        return None
+    return (f"spheres overlapped by up to {100 * largest:.1f} % of the smallest radius, "
+            f"for which the proven critical time step is {verified:.4g} s, below the run's "
+            f"{time_step:.4g} s (a smaller run.safety or stiffer contacts keep a run "
+            f"within it)")
