@@ -194,22 +194,27 @@ def test_resume_refuses_another_scenario(tmp_path, monkeypatch):
 
 
 def test_overlaps_beyond_the_time_step_bounds_assumption_are_reported(tmp_path, capsys):
-    """The proven time step assumes overlaps of at most 5 % of the smallest radius: the
-    summary gives the largest one seen and the bound at that overlap, and a run whose
+    """The proven time step assumes overlaps of at most 5 % of the smallest radius, hence
+    a most number of contacts a sphere and a small geometric stiffness: the summary
+    gives what the run saw of these and the bound recomputed with it, and a run whose
     time step that bound does not cover warns (once, in the summary and on stderr)."""
     short = TINY.replace("final_strain = 0.1", "final_strain = 0.02")
     assert main([str(write(tmp_path, short)), "--out", str(tmp_path / "stiff"),
                  "--quiet"]) == 0
     stiff = json.loads((tmp_path / "stiff" / "summary.json").read_text())
     assert 0.0 < stiff["largest_overlap"] < 0.05 and "warnings" not in stiff
-    assert stiff["critical_time_step_at_largest_overlap"] == stiff["critical_time_step"]
-    soft = short.replace("normal_stiffness = 1.0e3", "normal_stiffness = 2.0")
+    assert 0.0 < stiff["largest_contact_ratio"] <= 1.0
+    assert stiff["critical_time_step_observed"] == stiff["critical_time_step"]
+    # soft contacts at the full bound: overlaps past 5 %, so the geometric stiffness
+    # exceeds the assumed one, and nothing of the 0.9 safety is left to cover it
+    soft = short.replace("normal_stiffness = 1.0e3", "normal_stiffness = 2.0") \
+                .replace("record_every = 50", "record_every = 50\nsafety = 1.0")
     capsys.readouterr()
     assert main([str(write(tmp_path, soft, "soft.toml")), "--out", str(tmp_path / "soft"),
                  "--quiet"]) == 0
     summary = json.loads((tmp_path / "soft" / "summary.json").read_text())
     assert summary["largest_overlap"] > 0.05
-    assert summary["critical_time_step_at_largest_overlap"] < summary["time_step"]
+    assert summary["critical_time_step_observed"] < summary["time_step"]
     assert len(summary["warnings"]) == 1
     assert "proven critical time step" in summary["warnings"][0]
-    assert capsys.readouterr().err.count("warning: spheres overlapped") == 1
+    assert capsys.readouterr().err.count("warning: the contacts went past") == 1

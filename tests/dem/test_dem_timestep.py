@@ -167,3 +167,19 @@ def test_a_bonded_block_is_stable_at_the_bound_and_unstable_above_the_exact_limi
     exact = exact_limit(unstable, law)
     assert _velocity_growth(stable, law, law.critical_time_step(stable)) < 3.0
     assert _velocity_growth(unstable, law, 1.05 * exact) > 1e3
+
+
+def test_observed_premises_of_a_dense_block_are_within_the_bounds_assumptions():
+    # every inner sphere of the block has 12 neighbours of the 15 the bound counts, and
+    # each pushes with K_n 0.02 r over a centre distance 1.98 r (no shear, at rest)
+    state = fcc_block()
+    law = ContactLaw(K_N, 0.5 * K_N)
+    law.apply(state, SimpleNamespace(time_step=1e-9))
+    ratio, geometric = law.premises(state)
+    assert ratio == pytest.approx(12 / 15, rel=1e-12)
+    assert geometric == pytest.approx(K_N * 0.02 / 1.98, rel=1e-9)
+    bound = law.critical_time_step(state)
+    law.observed = (ratio, geometric)                 # within: the same bound
+    assert law.critical_time_step(state) == bound
+    law.observed = (2.0, 0.0)                         # twice the contacts: omega^2 doubles
+    assert law.critical_time_step(state) == pytest.approx(bound / math.sqrt(2.0), rel=1e-12)

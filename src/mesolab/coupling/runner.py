@@ -345,7 +345,9 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
     simulation = prepared.simulation
     state = simulation.state
     header = prepared.header
-    loop = {"wall": 0.0, "written": [], "largest_overlap": 0.0}
+    loop = {"wall": 0.0, "written": [], "largest_overlap": 0.0, "premises": None}
+    law = next((engine.engine for engine in simulation.engines
+                if isinstance(getattr(engine, "engine", None), ContactLaw)), None)
     rows = [_row(prepared, simulation, None)]
 
     def watch_overlaps():
@@ -355,6 +357,10 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         if surface.size:
             now = max(now, float(surface.max()) / float(state.spheres.radius.min()))
         loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0), now)
+        if law is not None:         # the sphere-sphere contacts' premises (mesolab.dem)
+            seen = loop.get("premises") or [0.0, 0.0]
+            loop["premises"] = [max(a, b) for a, b in
+                                zip(seen, law.premises(state.spheres), strict=True)]
 
     def save():
         checkpoint.save_run(out, simulation, scenario, "couple", loop, rows, len(header))
@@ -411,11 +417,12 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         "snapshots": loop["written"],
         "wall_time_s": wall,
     }
-    # the bound assumed overlaps of at most 5 % of r_min: at the largest one seen
-    verified = dem_timestep.verified_time_step(simulation, summary["largest_overlap"])
-    summary["critical_time_step_at_largest_overlap"] = verified
-    warning = dem_timestep.overlap_warning(summary["largest_overlap"], simulation.time_step,
-                                     verified, state.spheres.count)
+    # the bounds assumed overlaps of at most 5 % of r_min: recomputed for what was seen
+    verified = dem_timestep.verified_time_step(
+        simulation, {"overlap": summary["largest_overlap"], "premises": loop.get("premises")})
+    summary["critical_time_step_observed"] = verified
+    warning = dem_timestep.observed_warning(summary["largest_overlap"], simulation.time_step,
+                                            verified, state.spheres.count)
     if warning:
         summary["warnings"] = [warning]
         print(f"mesolab couple: warning: {warning}", file=sys.stderr)

@@ -116,6 +116,9 @@ class ContactLaw(Engine):
         self.dashpot_pulls = bool(dashpot_pulls)
         #: largest overlap the time-step bound assumes, fraction of the smallest radius
         self.overlap = timestep.OVERLAP
+        #: what a run saw of the bound's premises (:meth:`premises`), used in its place
+        #: by :meth:`critical_time_step` when set
+        self.observed = None
         #: reach [m] of bonds still to be made (gap beyond r_i + r_j plus the breaking
         #: stretch), counted by :meth:`critical_time_step` with the state's own bonds
         self.bond_reach = 0.0
@@ -136,7 +139,18 @@ class ContactLaw(Engine):
             friction=math.tan(math.radians(self.friction_angle)),
             bond_friction=math.tan(math.radians(self.bond_friction_angle)),
             damping_ratio=self.damping_ratio, tensile_strength=self.tensile_strength,
-            cohesion=self.cohesion, reach=self.bond_reach, overlap=self.overlap)
+            cohesion=self.cohesion, reach=self.bond_reach, overlap=self.overlap,
+            observed=self.observed)
+
+    def premises(self, state: SphereState) -> tuple[float, float]:
+        """The time-step bound's premises as the state shows them after a force
+        evaluation (:func:`mesolab.dem.timestep.observed_premises`): the largest ratio of
+        a sphere's contacts to the most the bound counts, and the largest ``|F| / d``."""
+        return timestep.observed_premises(
+            state, self.normal_stiffness, friction=math.tan(math.radians(self.friction_angle)),
+            bond_friction=math.tan(math.radians(self.bond_friction_angle)),
+            tensile_strength=self.tensile_strength, cohesion=self.cohesion,
+            reach=self.bond_reach, overlap=self.overlap)
 
     def apply(self, state: SphereState, simulation) -> None:
         friction = math.tan(math.radians(self.friction_angle))

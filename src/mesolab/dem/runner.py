@@ -205,7 +205,7 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         planned = sorted({int(round(step)) for step in spacing})
     loop = {"phase": "settle", "height0": None, "volume0": None, "bonds": 0, "written": [],
             "wall": 0.0, "snapshot_steps": planned, "end": total, "streak": 0, "gripped": None,
-            "consolidation": None, "largest_overlap": 0.0}
+            "consolidation": None, "largest_overlap": 0.0, "premises": [0.0, 0.0]}
     rows = {name: [] for name in COLUMNS}
     curve_name = CURVE_TABLE.get(kind, "curve")
 
@@ -219,9 +219,13 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
             loop["written"].append(name)
 
     def record(sim: Simulation) -> None:
-        # the time-step bound assumes small overlaps: watch them at every record
+        # the time-step bound assumes small overlaps, hence few contacts a sphere and
+        # small geometric stiffness: watch all three at every record
         loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0),
                                       timestep.largest_overlap(sim.state))
+        seen = loop.get("premises", [0.0, 0.0])
+        loop["premises"] = [max(a, b) for a, b in zip(seen, prepared.law.premises(sim.state),
+                                                      strict=True)]
         if loop["phase"] == "settle":
             rows["settling"].append(_settling_row(sim))
         elif loop["phase"] == "consolidate":
@@ -374,11 +378,13 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
         plot_curve(out / "curve.png", curve[:, 1] * x_scale, curve[:, 2],
                    title=f"{title}, {state.count} spheres", xlabel=xlabel, ylabel=ylabel,
                    scale=y_scale)
-    # the bound assumed overlaps of at most 5 % of r_min: at the largest one seen
-    verified = timestep.verified_time_step(simulation, summary["largest_overlap"])
-    summary["critical_time_step_at_largest_overlap"] = verified
-    warning = timestep.overlap_warning(summary["largest_overlap"], simulation.time_step,
-                                     verified, state.count)
+    # the bound assumed overlaps of at most 5 % of r_min: recomputed for what was seen
+    verified = timestep.verified_time_step(simulation, {"premises": loop["premises"]})
+    summary.update({"largest_contact_ratio": loop["premises"][0],
+                    "largest_geometric_stiffness": loop["premises"][1],
+                    "critical_time_step_observed": verified})
+    warning = timestep.observed_warning(summary["largest_overlap"], simulation.time_step,
+                                        verified, state.count)
     if warning:
         summary["warnings"] = [warning]
         print(f"mesolab dem: warning: {warning}", file=sys.stderr)

@@ -122,11 +122,33 @@ def bond_reach(state, tensile_strength: float, normal_stiffness: float) -> float
     return max(float(gap.max()), 0.0) + tensile_strength / normal_stiffness
 
 
+def _parts(state, normal_stiffness, friction, bond_friction, tensile_strength, cohesion,
+           reach, overlap):
+    """The bound's pieces: the free spheres, the most contacts each can have at once
+    ``z``, and the geometric stiffness ``K_g`` [N/m] it assumes."""
+    free = ~state.fixed
+    radius = state.radius
+    smallest, largest = float(radius.min()), float(radius.max())
+    reach = max(float(reach), bond_reach(state, tensile_strength, normal_stiffness))
+    # no sphere has more sphere neighbours than there are other spheres
+    neighbours = np.minimum(neighbour_bound(radius[free], smallest, overlap, reach),
+                            radius.size - 1)
+    contacts = neighbours + walls_per_sphere(state.wall_active, state.wall_position, largest)
+    # geometric stiffness |F| / d: the largest normal force (a bond's pull or the
+    # compression of the largest overlap) plus the largest shear force, over the
+    # shortest centre distance
+    compression = normal_stiffness * overlap * smallest
+    shear = max(cohesion + compression * bond_friction, compression * friction)
+    geometric = (max(tensile_strength, compression) + shear) / ((2.0 - overlap) * smallest)
+    return free, contacts, geometric, reach
+
+
 def critical_time_step(state, normal_stiffness: float, tangential_stiffness: float,
                        friction: float = 0.0, bond_friction: float = 0.0,
                        damping_ratio: float = 0.0, tensile_strength: float = 0.0,
                        cohesion: float = 0.0, reach: float = 0.0,
-                       overlap: float = OVERLAP) -> float:
+                       overlap: float = OVERLAP, observed: tuple[float, float] | None = None
+                       ) -> float:
     """A proven bound below the leapfrog's stability limit of the contact network [s].
 
     ``2 (sqrt(1 + zeta^2) - zeta) / sqrt(q_1 + q_2)`` with ``q = z S / m`` over the free
@@ -149,24 +171,21 @@ def critical_time_step(state, normal_stiffness: float, tangential_stiffness: flo
         (:func:`bond_reach`) count too.
     overlap : float
         Assumed largest overlap, fraction of the smallest radius.
+    observed : (float, float), optional
+        What a run saw instead of assuming it (:func:`observed_premises`): the largest
+        ratio of a sphere's contacts to its ``z``, and the largest ``|F| / d`` [N/m]. The
+        bound then takes ``z`` times that ratio where it exceeds 1, and that ``K_g``
+        where it exceeds the assumed one.
     """
-    free = ~state.fixed
+    free, contacts, geometric, reach = _parts(state, normal_stiffness, friction,
+                                              bond_friction, tensile_strength, cohesion,
+                                              reach, overlap)
     if not free.any():
         return math.inf
-    radius = state.radius
-    smallest, largest = float(radius.min()), float(radius.max())
-    reach = max(float(reach), bond_reach(state, tensile_strength, normal_stiffness))
-    # no sphere has more sphere neighbours than there are other spheres
-    neighbours = np.minimum(neighbour_bound(radius[free], smallest, overlap, reach),
-                            radius.size - 1)
-    contacts = neighbours + walls_per_sphere(state.wall_active, state.wall_position, largest)
-    # geometric stiffness |F| / d: the largest normal force (a bond's pull or the
-    # compression of the largest overlap) plus the largest shear force, over the
-    # shortest centre distance
-    compression = normal_stiffness * overlap * smallest
-    shear = max(cohesion + compression * bond_friction, compression * friction)
-    geometric = (max(tensile_strength, compression) + shear) / ((2.0 - overlap) * smallest)
-    arm = radius[free] + 0.5 * reach
+    if observed is not None:
+        contacts = contacts * max(float(observed[0]), 1.0)
+        geometric = max(geometric, float(observed[1]))
+    arm = state.radius[free] + 0.5 * reach
     mass, inertia = state.mass[free], state.inertia[free]
     stiffness = np.maximum(normal_stiffness,
                            tangential_stiffness * (1.0 + mass * arm**2 / inertia)) + geometric
@@ -174,6 +193,31 @@ def critical_time_step(state, normal_stiffness: float, tangential_stiffness: flo
     omega_squared = float(share[0] + (share[1] if share.size > 1 else 0.0))
     damping = math.sqrt(1.0 + damping_ratio**2) - damping_ratio
     return 2.0 * damping / math.sqrt(omega_squared)
+
+
+def observed_premises(state, normal_stiffness: float, friction: float = 0.0,
+                      bond_friction: float = 0.0, tensile_strength: float = 0.0,
+                      cohesion: float = 0.0, reach: float = 0.0,
+                      overlap: float = OVERLAP) -> tuple[float, float]:
+    """The bound's two premises measured on the state after a force evaluation: the
+    largest ratio of a free sphere's contacts now (touching or bonded pairs, touching
+    walls) to its ``z``, and the largest ``|F| / d`` of a pair now [N/m] (the geometric
+    stiffness the bound assumed as ``K_g``). Both at most 1 and ``K_g``: the proof holds."""
+    free, contacts, _, _ = _parts(state, normal_stiffness, friction, bond_friction,
+                                  tensile_strength, cohesion, reach, overlap)
+    interacting = (state.contact_overlap > 0.0) | state.bonded
+    count = np.bincount(state.pair[interacting].ravel(), minlength=state.count)
+    touching = state.wall_overlap > 0.0
+    count += np.bincount(state.wall_contact[touching, 0], minlength=state.count)
+    ratio = float((count[free] / contacts).max()) if free.any() else 0.0
+    geometric = 0.0
+    if interacting.any():
+        pair = state.pair[interacting]
+        distance = (state.radius[pair[:, 0]] + state.radius[pair[:, 1]]
+                    - state.contact_overlap[interacting])
+        force = np.linalg.norm(state.contact_force[interacting], axis=1)
+        geometric = float((force / distance).max())
+    return ratio, geometric
 
 
 def largest_overlap(state) -> float:
@@ -186,34 +230,40 @@ def largest_overlap(state) -> float:
     return largest / float(state.radius.min()) if state.count else 0.0
 
 
-def verified_time_step(simulation, largest: float) -> float:
-    """The simulation's combined critical time step [s] with every engine's assumed
-    largest overlap raised to ``largest`` (fraction of r_min) where that is more: the
-    bound a run's observed overlaps call for. Engines that assume one have an
-    ``overlap`` attribute (``ContactLaw``, the coupling's ``SurfaceContact``; reached
-    through adapters that wrap an ``engine``)."""
+def verified_time_step(simulation, observations: dict) -> float:
+    """The simulation's combined critical time step [s] with what a run observed in
+    place of what the bounds assumed: ``observations`` maps ``"premises"`` to the DEM
+    law's (:func:`observed_premises`, worst over the run) and ``"overlap"`` to the
+    largest overlap (fraction of r_min) for engines that assume one by an ``overlap``
+    attribute (the coupling's ``SurfaceContact``). Engines are reached through adapters
+    that wrap an ``engine``."""
     changed = []
     for engine in simulation.engines:
         target = getattr(engine, "engine", engine)
-        if hasattr(target, "overlap") and target.overlap < largest:
-            changed.append((target, target.overlap))
-            target.overlap = min(float(largest), 0.45)
+        if hasattr(target, "observed") and observations.get("premises") is not None:
+            changed.append((target, "observed", target.observed))
+            target.observed = tuple(observations["premises"])
+        elif hasattr(target, "overlap") and target.overlap < observations.get("overlap", 0.0):
+            changed.append((target, "overlap", target.overlap))
+            target.overlap = min(float(observations["overlap"]), 0.45)
     try:
         return simulation.critical_time_step()
     finally:
-        for target, assumed in changed:
-            target.overlap = assumed
+        for target, name, value in changed:
+            setattr(target, name, value)
 
 
-def overlap_warning(largest: float, time_step: float, verified: float,
-                    spheres: int) -> str | None:
-    """The warning for a run of ``spheres`` spheres whose largest overlap ``largest``
-    (fraction of r_min) calls for a bound ``verified`` [s] below its ``time_step``; None
-    when the time step is within it, or for a single sphere, whose contacts the bounds
-    count without the overlap (one on a convex solid, one per wall axis)."""
+def observed_warning(largest: float, time_step: float, verified: float,
+                     spheres: int) -> str | None:
+    """The warning for a run of ``spheres`` spheres whose observed contacts (largest
+    overlap ``largest``, fraction of r_min) call for a bound ``verified`` [s] below its
+    ``time_step``; None when the time step is within it, or for a single sphere, whose
+    contacts the bounds count without the overlap (one on a convex solid, one per wall
+    axis)."""
     if time_step <= verified or spheres <= 1:
         return None
-    return (f"spheres overlapped by up to {100 * largest:.1f} % of the smallest radius, "
-            f"for which the proven critical time step is {verified:.4g} s, below the run's "
+    return (f"the contacts went past the time-step bound's assumptions (overlaps up to "
+            f"{100 * largest:.1f} % of the smallest radius); for what the run saw, the "
+            f"proven critical time step is {verified:.4g} s, below the run's "
             f"{time_step:.4g} s (a smaller run.safety or stiffer contacts keep a run "
             f"within it)")
