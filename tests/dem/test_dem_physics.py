@@ -57,10 +57,9 @@ def test_a_dashpot_that_cannot_pull_gives_the_pushing_only_restitution(zeta):
     assert not touching[-1]
     approach = 0.1 + 0.05
     separation = sim.state.velocity[1, 0] - sim.state.velocity[0, 0]
-    expected = pushing_only_restitution(zeta)
     pulling = math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))
-    assert expected > pulling                     # no pull at the end: less energy lost
-    assert separation / approach == pytest.approx(expected, rel=5e-3)
+    assert separation / approach > pulling + 0.01  # no pull at the end: less energy lost
+    assert separation / approach == pytest.approx(pushing_only_restitution(zeta), rel=5e-3)
     assert min(forces) >= 0.0                     # it never pulled
     assert np.abs(momentum - momentum[0]).max() < 1e-13 * MASS * 0.1
 

@@ -418,14 +418,10 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
         "wall_time_s": wall,
     }
     # the bounds assumed overlaps of at most 5 % of r_min: recomputed for what was seen
-    verified = dem_timestep.verified_time_step(
-        simulation, {"overlap": summary["largest_overlap"], "premises": loop.get("premises")})
-    summary["critical_time_step_observed"] = verified
-    warning = dem_timestep.observed_warning(summary["largest_overlap"], simulation.time_step,
-                                            verified, state.spheres.count)
-    if warning:
-        summary["warnings"] = [warning]
-        print(f"mesolab couple: warning: {warning}", file=sys.stderr)
+    dem_timestep.report_observed(
+        summary, simulation, {"overlap": summary["largest_overlap"],
+                              "premises": loop.get("premises")},
+        state.spheres.count, "couple")
     write_json(out / "summary.json", summary)
     checkpoint.remove(out)
     return summary

@@ -37,7 +37,6 @@ The run is deterministic: a resumed run writes the same ``curve.csv`` (every flo
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -379,15 +378,10 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
                    title=f"{title}, {state.count} spheres", xlabel=xlabel, ylabel=ylabel,
                    scale=y_scale)
     # the bound assumed overlaps of at most 5 % of r_min: recomputed for what was seen
-    verified = timestep.verified_time_step(simulation, {"premises": loop["premises"]})
     summary.update({"largest_contact_ratio": loop["premises"][0],
-                    "largest_geometric_stiffness": loop["premises"][1],
-                    "critical_time_step_observed": verified})
-    warning = timestep.observed_warning(summary["largest_overlap"], simulation.time_step,
-                                        verified, state.count)
-    if warning:
-        summary["warnings"] = [warning]
-        print(f"mesolab dem: warning: {warning}", file=sys.stderr)
+                    "largest_geometric_stiffness": loop["premises"][1]})
+    timestep.report_observed(summary, simulation, {"premises": loop["premises"]},
+                             state.count, "dem")
     write_json(out / "summary.json", summary)
     checkpoint.remove(out)
     return summary

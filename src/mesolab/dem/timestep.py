@@ -50,6 +50,7 @@ one damped spring, not proven for the network's non-proportional damping).
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -267,3 +268,18 @@ def observed_warning(largest: float, time_step: float, verified: float,
             f"proven critical time step is {verified:.4g} s, below the run's "
             f"{time_step:.4g} s (a smaller run.safety or stiffer contacts keep a run "
             f"within it)")
+
+
+def report_observed(summary: dict, simulation, observations: dict, spheres: int,
+                    command: str) -> None:
+    """Add ``critical_time_step_observed`` (:func:`verified_time_step`) to a run's
+    ``summary``, which holds its ``largest_overlap``, and where the run's step is not
+    within it (:func:`observed_warning`) a ``warnings`` entry, also printed to stderr as
+    ``mesolab COMMAND: warning: ...``."""
+    verified = verified_time_step(simulation, observations)
+    summary["critical_time_step_observed"] = verified
+    warning = observed_warning(summary["largest_overlap"], simulation.time_step, verified,
+                               spheres)
+    if warning:
+        summary["warnings"] = [warning]
+        print(f"mesolab {command}: warning: {warning}", file=sys.stderr)
