@@ -51,3 +51,40 @@ def test_rising_means_strictly_increasing():
     assert _rising([1.0, 2.0, 3.5])
     assert not _rising([1.0, 1.0, 2.0])
     assert not _rising([3.0, 2.0, 4.0])
+
+
+def test_each_tension_row_reports_its_own_runs_ductility(tmp_path, monkeypatch):
+    """The case on synthetic runs: a row must show its own p's post/pre-peak energy.
+
+    (Until 2026-12-17 every tension row printed the last run's, so the report read one
+    ductility for all three p while its check compared three different ones.)
+    """
+    import mesolab.lattice.verify_calibration as case
+
+    tail = {0.001: 1, 0.025: 7, 0.3: 3}  # post-peak rows of each synthetic tension run
+
+    def fake_run(data, out):
+        out.mkdir(parents=True)
+        write_csv(out / "broken.csv", ("step", "beam", "x", "y", "z", "phase", "strain"),
+                  [(1, 0, 0.003, 0.025, 0.0, 0, 0.0)])
+        p, test = data["material"]["p"], data["loading"]["test"]
+        strain = np.arange(11) * 1e-5
+        stress = 1e6 * np.minimum(strain / 1e-4, 1.0)  # linear to a peak at 1e-4
+        n = tail[p] if test == "tension" else 1
+        strain = np.append(strain, 1e-4 + 1e-5 * np.arange(1, n + 1))
+        stress = np.append(stress, np.linspace(0.9e6, 0.05e6, n))
+        curve = np.column_stack([np.arange(len(strain)), strain, stress,
+                                 np.zeros_like(strain), np.zeros_like(strain)])
+        return {"peak_stress": 1e6, "strain_at_peak": 1e-4, "young_modulus": 1e10,
+                "_curve": curve,
+                "_out": str(out), "stop_reason": "test", "broken_beams": 1}
+
+    monkeypatch.setattr(case, "run_scenario", fake_run)
+    result = case.case_calibration(tmp_path, quick=True)
+    expected = {p: case.energy_ductility(fake_run(one_phase("tension", 0.05, 0.001, p, 0.001),
+                                                  tmp_path / f"again{p}"))
+                for p in TENSION_P}
+    assert len(set(np.round(list(expected.values()), 3))) == 3  # three distinct numbers
+    for p in TENSION_P:
+        (row,) = [r for r in result["rows"] if r.startswith(f"tension, p = {p}:")]
+        assert f"ductility (post/pre-peak energy) {expected[p]:.3f}" in row

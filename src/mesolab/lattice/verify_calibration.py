@@ -122,7 +122,7 @@ def case_calibration(out: Path, quick: bool) -> dict:
     # the notch's tip, from the scenario that cut it (the same for every p)
     notch = tension_data[0]["specimen"]["notches"][0]
     tip = np.array([notch["x"] + notch["depth"], notch["y"]])
-    for p, r in zip(TENSION_P, tension, strict=True):
+    for p, r, duct in zip(TENSION_P, tension, t_duct, strict=True):
         broken = _broken(r)
         first = broken[np.argsort(broken[:, 0], kind="stable")[:5], 2:4] if len(broken) \
             else np.full((1, 2), np.nan)
@@ -131,7 +131,7 @@ def case_calibration(out: Path, quick: bool) -> dict:
         linear.append(nonlinearity(r))
         rows.append(f"tension, p = {p}: peak {r['peak_stress'] / 1e6:.2f} MPa at strain "
                     f"{r['strain_at_peak']:.2e}, pre-peak non-linearity {linear[-1]:.3f}, "
-                    f"ductility (post/pre-peak energy) {t_duct[-1]:.3f}; first 5 removed "
+                    f"ductility (post/pre-peak energy) {duct:.3f}; first 5 removed "
                     f"beams within {starts[-1] * 1e3:.1f} mm of the notch tip, removed beams' "
                     f"height spread (std) {spread[-1] * 1e3:.1f} mm; stop: {r['stop_reason']}")
     c_strength = [abs(r["peak_stress"]) for r in compression]
