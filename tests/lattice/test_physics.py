@@ -258,3 +258,40 @@ def test_rotated_3d_specimen_and_loading_give_the_same_response():
     np.testing.assert_allclose(stress_b, stress_a, rtol=1e-7, atol=1e-9 * max(stress_a))
     assert broken_a == broken_b and broken_a[-1] > 0
     np.testing.assert_allclose(strain_b, strain_a, atol=1e-9)
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_eps_min_only_scales_a_one_phase_response(dimension):
+    # the model is linear up to a beam's removal and its increment is chosen from eps_min
+    # (Eq. 4.26), so eps_min is only the scale of a one-phase test: strain and stress in
+    # units of eps_min follow one curve, to the geometric terms (O(strain)), and the same
+    # beams break. This is why scaling eps_min cannot change a one-phase crack pattern
+    # when the loads are fractions of the specimen's own capacity (docs/verification.md,
+    # Nooru-Mohamed)
+    size = [12.0, 12.0] if dimension == 2 else [5.0, 5.0, 5.0]
+    curves, broken = {}, {}
+    for eps_min in (2e-3, 2e-4):
+        material = Material(eps_min=eps_min, p=0.6, p_compression=0.2, k_t=0.6)
+        lattice, setup = make_lattice(dimension=dimension, size=size, material=material,
+                                      increment=eps_min / 500)
+        gauge = SpecimenGauge(lattice, setup)
+        rows = []
+        for _ in range(100 if dimension == 2 else 50):
+            lattice.advance(50)
+            row = gauge.measure()
+            rows.append((row.strain / eps_min, row.raw_stress / eps_min, row.broken_beams))
+            broken.setdefault(eps_min, []).append(np.flatnonzero(~lattice.state.alive))
+        curves[eps_min] = np.array(rows)
+    large, small = curves[2e-3], curves[2e-4]
+    first = int(np.argmax(large[:, 2] > 0))
+    assert 0 < first < len(large) - 5  # the runs reach removal and go past it
+    np.testing.assert_allclose(small[:, 0], large[:, 0], rtol=1e-7)  # boundary's rounding
+    scale = np.abs(large[:first, 1]).max()
+    assert np.abs(small[:first, 1] - large[:first, 1]).max() < 2e-3 * scale
+    assert small[:, 1].max() == pytest.approx(large[:, 1].max(), rel=5e-3)
+    assert small[first - 1, 2] == 0 and small[first, 2] > 0  # removal starts in the same row
+    # the same beams go first (later, as a crack runs, a beam's removal may move by a step
+    # where its strain crosses eps_min within the geometric terms)
+    five = int(np.argmax(large[:, 2] >= 5))
+    assert five > 0
+    np.testing.assert_array_equal(broken[2e-4][five], broken[2e-3][five])
