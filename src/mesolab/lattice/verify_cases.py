@@ -288,7 +288,9 @@ def case_size_effect(out: Path, quick: bool) -> dict:
         rows.append(f"{len(seeds)} seeds do not decide the ductility trend: over seeds 1-30 "
                     "(--seeds 30) the median ductility of these quick sizes rises with size, "
                     "against Sect. 5.4, while the strength's size effect holds and D0 is "
-                    "resolved (docs/verification.md, 2026-12-14)")
+                    "resolved (docs/verification.md, 2026-12-14); at the thesis's own "
+                    "setting (Fig. 5.21: 50 %, 10 and 20 cm; here at g = 2 mm) the smaller "
+                    "specimens are the more ductile on every seed of 15 (2026-12-17)")
     fit_ok = False
     try:
         fit = fit_size_effect(size, strength)
