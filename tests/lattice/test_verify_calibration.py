@@ -61,7 +61,7 @@ def test_each_tension_row_reports_its_own_runs_ductility(tmp_path, monkeypatch):
     """
     import mesolab.lattice.verify_calibration as case
 
-    tail = {0.001: 1, 0.025: 7, 0.3: 3}  # post-peak rows of each synthetic tension run
+    tail = {0.001: 2, 0.025: 7, 0.3: 3}  # post-peak rows of each synthetic tension run
 
     def fake_run(data, out):
         out.mkdir(parents=True)
@@ -76,15 +76,15 @@ def test_each_tension_row_reports_its_own_runs_ductility(tmp_path, monkeypatch):
         curve = np.column_stack([np.arange(len(strain)), strain, stress,
                                  np.zeros_like(strain), np.zeros_like(strain)])
         return {"peak_stress": 1e6, "strain_at_peak": 1e-4, "young_modulus": 1e10,
-                "_curve": curve,
-                "_out": str(out), "stop_reason": "test", "broken_beams": 1}
+                "_curve": curve, "_out": str(out), "stop_reason": "test", "broken_beams": 1}
 
     monkeypatch.setattr(case, "run_scenario", fake_run)
     result = case.case_calibration(tmp_path, quick=True)
     expected = {p: case.energy_ductility(fake_run(one_phase("tension", 0.05, 0.001, p, 0.001),
                                                   tmp_path / f"again{p}"))
                 for p in TENSION_P}
-    assert len(set(np.round(list(expected.values()), 3))) == 3  # three distinct numbers
+    values = np.array(list(expected.values()))
+    assert np.isfinite(values).all() and len(set(np.round(values, 3))) == 3  # three numbers
     for p in TENSION_P:
         (row,) = [r for r in result["rows"] if r.startswith(f"tension, p = {p}:")]
         assert f"ductility (post/pre-peak energy) {expected[p]:.3f}" in row
