@@ -352,15 +352,11 @@ def run_prepared(prepared: Prepared, scenario: Scenario, out: Path, progress: bo
 
     def watch_overlaps():
         # the time-step bounds assume overlaps <= 5 % of r_min (spheres and surface)
+        dem_timestep.track_observed(loop, state.spheres, law)  # the spheres' contacts
         surface = state.surface.overlap[state.surface.active]
-        now = dem_timestep.largest_overlap(state.spheres)
         if surface.size:
-            now = max(now, float(surface.max()) / float(state.spheres.radius.min()))
-        loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0), now)
-        if law is not None:         # the sphere-sphere contacts' premises (mesolab.dem)
-            seen = loop.get("premises") or [0.0, 0.0]
-            loop["premises"] = [max(a, b) for a, b in
-                                zip(seen, law.premises(state.spheres), strict=True)]
+            loop["largest_overlap"] = max(loop["largest_overlap"], float(surface.max())
+                                          / float(state.spheres.radius.min()))
 
     def save():
         checkpoint.save_run(out, simulation, scenario, "couple", loop, rows, len(header))

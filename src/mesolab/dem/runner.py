@@ -220,11 +220,7 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
     def record(sim: Simulation) -> None:
         # the time-step bound assumes small overlaps, hence few contacts a sphere and
         # small geometric stiffness: watch all three at every record
-        loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0),
-                                      timestep.largest_overlap(sim.state))
-        seen = loop.get("premises", [0.0, 0.0])
-        loop["premises"] = [max(a, b) for a, b in zip(seen, prepared.law.premises(sim.state),
-                                                      strict=True)]
+        timestep.track_observed(loop, sim.state, prepared.law)
         if loop["phase"] == "settle":
             rows["settling"].append(_settling_row(sim))
         elif loop["phase"] == "consolidate":

@@ -231,6 +231,16 @@ def largest_overlap(state) -> float:
     return largest / float(state.radius.min()) if state.count else 0.0
 
 
+def track_observed(loop: dict, state, law) -> None:
+    """Fold what ``state`` shows now into a run's ``loop`` record, worst over the run:
+    ``"largest_overlap"`` (:func:`largest_overlap`) and, for a ``ContactLaw`` ``law``
+    (None: no sphere-sphere law), ``"premises"`` (its :meth:`premises`)."""
+    loop["largest_overlap"] = max(loop.get("largest_overlap", 0.0), largest_overlap(state))
+    if law is not None:
+        seen = loop.get("premises") or [0.0, 0.0]
+        loop["premises"] = [max(a, b) for a, b in zip(seen, law.premises(state), strict=True)]
+
+
 def verified_time_step(simulation, observations: dict) -> float:
     """The simulation's combined critical time step [s] with what a run observed in
     place of what the bounds assumed: ``observations`` maps ``"premises"`` to the DEM
