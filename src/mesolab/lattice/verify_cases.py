@@ -51,10 +51,43 @@ THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
 # -- scenario builders and the cases ---------------------------------------------------
 def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
-             max_strain=0.002, every=100, dimension=2, grading="fig5.17"):
+             max_strain=0.002, every=100, dimension=2, grading="fig5.17",
+             preset="three-phase"):
+    """Scenario of a three-phase concrete specimen (Sect. 4.5.2, Tables 5.5-5.6).
+
+    Parameters
+    ----------
+    size : sequence of float
+        Sides of the specimen, m (two in 2D, three in 3D).
+    cell : float
+        Grid spacing g, m.
+    fraction : float
+        Aggregate area (2D) or volume (3D) fraction, 0-1.
+    seed : int
+        Seed of both the lattice and the aggregate placement.
+    test : str
+        ``"tension"`` or ``"compression"`` (smooth edges).
+    d_range : tuple of float
+        Smallest and largest aggregate diameter, m.
+    max_strain : float
+        Stop rule; the runs also stop once the stress has fallen below 0.2 of its peak.
+    every : int
+        Steps between recorded rows.
+    dimension : int
+        2 or 3.
+    grading : str
+        Grading-curve preset (``mesolab.specimen.grading``).
+    preset : str
+        Phase preset: ``"three-phase"`` is Table 5.6, ``"three-phase-5.5"`` Table 5.5.
+
+    Returns
+    -------
+    dict
+        The scenario as ``mesolab run`` reads it from TOML.
+    """
     return {
         "specimen": {"dimension": dimension, "size": list(size), "cell": cell, "seed": seed},
-        "phases": {"preset": "three-phase"},
+        "phases": {"preset": preset},
         "aggregates": {"grading": grading, "fraction": fraction, "d_min": d_range[0],
                        "d_max": d_range[1], "seed": seed},
         "loading": {"test": test, "max_strain": max_strain,
@@ -252,27 +285,47 @@ def case_tension_grading(out: Path, quick: bool) -> dict:
             "plot": [(f"d50 {d:.1f} mm, seed {seeds[0]}", runs[d]) for d in (small, large)]}
 
 
+#: Sect. 5.4 (Fig. 5.21): 10 x 10 and 20 x 20 cm, 50 % of Fig. 5.17's 2-8 mm aggregate
+#: (d50 = 3.5 mm), Table 5.5's material; 5 cm is added as a third size for Eq. 3.6
+SIZE_EFFECT_SIZES = (0.05, 0.1, 0.2)
+SIZE_EFFECT_FRACTION = 0.5
+SIZE_EFFECT_PRESET = "three-phase-5.5"
+
+
+def size_effect_scenarios(quick: bool) -> list[tuple[float, int, dict, str]]:
+    """The size-effect case's runs: (size in m, seed, scenario, folder name).
+
+    The thesis's own setting (Fig. 5.21), at g = 2 mm (quick) or its g = 1 mm (full).
+    Until 2026-12-17 the case ran 40 % of Table 5.6's material at 30-80 mm (quick) and
+    50-200 mm (full); at 30 mm the aggregates bridge the first crack and the late peaks
+    reversed the ductility trend over 30 seeds (docs/verification.md). Public so that the
+    full mode's long runs can be made ahead in parallel and read back with ``--resume``.
+    """
+    cell = 0.002 if quick else 0.001
+    return [(d, seed,
+             # max_strain 0.004: a run must reach the softening branch for its ductility
+             concrete((d, d), cell, SIZE_EFFECT_FRACTION, seed, max_strain=0.004,
+                      preset=SIZE_EFFECT_PRESET),
+             f"D{d}_seed{seed}")
+            for d in SIZE_EFFECT_SIZES for seed in seeds_for((1, 2, 3))]
+
+
 def case_size_effect(out: Path, quick: bool) -> dict:
     from mesolab.analysis.size_effect import fit_size_effect, plot_size_effect
 
-    sizes = (0.03, 0.05, 0.08) if quick else (0.05, 0.1, 0.2)
-    seeds = seeds_for((1, 2, 3))
-    cell = 0.002 if quick else 0.001
+    sizes = SIZE_EFFECT_SIZES
+    runs = size_effect_scenarios(quick)
+    seeds = sorted({seed for _, seed, _, _ in runs})
     results = []
-    for d in sizes:
-        for seed in seeds:
-            # max_strain 0.004: a run must reach the softening branch for its ductility
-            # (at 0.002 one 50 mm run of the 2026-12 report ended at 0.52 of its peak)
-            r = run_scenario(concrete((d, d), cell, 0.4, seed, max_strain=0.004),
-                             out / f"D{d}_seed{seed}")
-            results.append((d, seed, r["peak_stress"], energy_ductility(r),
-                            r["strain_at_peak"], work_of_fracture(r, d), ductility(r)))
+    for d, seed, data, folder in runs:
+        r = run_scenario(data, out / folder)
+        results.append((d, seed, r["peak_stress"], energy_ductility(r),
+                        r["strain_at_peak"], work_of_fracture(r, d), ductility(r)))
     size = [r[0] for r in results]
     strength = [r[2] for r in results]
     mean = {d: np.mean([r[2] for r in results if r[0] == d]) for d in sizes}
-    # the median: one seed whose stress climbs past a first macro-crack to a late second
-    # peak (30 mm, 8 mm aggregates) has almost no post-peak branch and would swing a mean
-    # of three
+    # the median: a seed whose stress climbs past a first macro-crack to a late second
+    # peak has almost no post-peak branch and would swing a mean of three
     duct = {d: float(np.nanmedian([r[3] for r in results if r[0] == d])) for d in sizes}
     energy = {d: float(np.median([r[5] for r in results if r[0] == d])) for d in sizes}
     rows = [f"D = {d * 1e3:.0f} mm, seed {seed}: peak {s / 1e6:.2f} MPa at strain {e:.2e}, "
@@ -283,14 +336,14 @@ def case_size_effect(out: Path, quick: bool) -> dict:
              f"MPa (one standard error), median ductility {duct[d]:.2f} "
              f"({quartiles([r[3] for r in results if r[0] == d])}), median work of "
              f"fracture {energy[d]:.0f} N/m ({len(seeds)} seeds)" for d in sizes]
-    if quick and len(seeds) < 30:
-        # measured with --seeds 30 (docs/verification.md): the three seeds' PASS was luck
-        rows.append(f"{len(seeds)} seeds do not decide the ductility trend: over seeds 1-30 "
-                    "(--seeds 30) the median ductility of these quick sizes rises with size, "
-                    "against Sect. 5.4, while the strength's size effect holds and D0 is "
-                    "resolved (docs/verification.md, 2026-12-14); at the thesis's own "
-                    "setting (Fig. 5.21: 50 %, 10 and 20 cm; here at g = 2 mm) the smaller "
-                    "specimens are the more ductile on every seed of 15 (2026-12-17)")
+    if quick and len(seeds) < 15:
+        # measured with --seeds 30 on these very scenarios (seeds 1-15 at 200 mm;
+        # docs/verification.md, 2026-12-17): what a few seeds cannot tell
+        rows.append(f"{len(seeds)} seeds do not decide every trend: over seeds 1-30 of this "
+                    "setting (1-15 at 200 mm) the mean ductility is 1.19 / 0.88 / 0.07 "
+                    "(+- 0.13 / 0.08 / 0.01), every 100 mm specimen more ductile than every "
+                    "200 mm one; strength 8.54 / 7.51 / 7.42 MPa (+- 0.29 / 0.16 / 0.16); "
+                    "median work of fracture 180 / 220 / 244 N/m (docs/verification.md)")
     fit_ok = False
     try:
         fit = fit_size_effect(size, strength)
@@ -307,15 +360,22 @@ def case_size_effect(out: Path, quick: bool) -> dict:
     checks = [(f"smaller specimens stronger (Sect. 5.4; smallest minus largest: "
                f"{difference(smallest, largest, 1e6, 'MPa')})",
                mean[sizes[0]] > mean[sizes[-1]]),
-              ("smaller specimens more ductile (Sect. 5.4)", duct[sizes[0]] > duct[sizes[-1]]),
+              (f"smaller specimens more ductile (Sect. 5.4; seed medians "
+               f"{' / '.join(f'{duct[d]:.2f}' for d in sizes)}, falling at every size "
+               f"step)",
+               all(duct[a] > duct[b] for a, b in zip(sizes[:-1], sizes[1:], strict=True))),
               # Sect. 5.4 "In turn, the fracture energy decreases" (with decreasing size);
               # Ch. 6: "an increase of fracture energy with size"
-              ("work of fracture grows with size (Sect. 5.4, Ch. 6; seed medians)",
+              (f"work of fracture grows with size (Sect. 5.4, Ch. 6; seed medians "
+               f"{' / '.join(f'{energy[d]:.0f}' for d in sizes)} N/m, largest against "
+               f"smallest)",
                energy[sizes[-1]] > energy[sizes[0]]),
               ("size-effect law fitted", fit_ok)]
     return {"title": "Size effect in tension (Sect. 5.4, Eq. 3.6)",
-            "thesis": "smaller specimens stronger and more ductile; experiments: D0 = "
-                      "6.3 mm, B = 81.89 (sand concrete, Fig. 3.19a)",
+            "thesis": "10 x 10 and 20 x 20 cm, 50 % of Fig. 5.17's aggregate (d50 = 3.5 mm), "
+                      "Table 5.5 (Fig. 5.21): smaller specimens stronger and more ductile, "
+                      "the fracture energy grows with size; experiments: D0 = 6.3 mm, "
+                      "B = 81.89 (sand concrete, Fig. 3.19a)",
             "rows": rows, "checks": checks, "image": "size_effect.png"}
 
 

@@ -1,0 +1,83 @@
+"""The Sect. 5.4 case of ``mesolab verify``: the thesis's setting and its checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mesolab.lattice.scenario import parse_scenario
+from mesolab.lattice.verify_cases import size_effect_scenarios
+
+
+@pytest.mark.parametrize("quick, cell", [(True, 0.002), (False, 0.001)])
+def test_scenarios_are_fig_5_21s_setting(quick, cell):
+    """50 % of Fig. 5.17's 2-8 mm aggregate, Table 5.5's material, 10 and 20 cm (and 5 cm
+    for the law's third size), the same seeds at every size."""
+    runs = size_effect_scenarios(quick)
+    assert sorted({d for d, _, _, _ in runs}) == [0.05, 0.1, 0.2]
+    seeds = {d: sorted(seed for size, seed, _, _ in runs if size == d) for d, _, _, _ in runs}
+    assert all(s == [1, 2, 3] for s in seeds.values())
+    assert len({folder for _, _, _, folder in runs}) == len(runs)
+    for d, seed, data, _ in runs:
+        scenario = parse_scenario(data)
+        assert list(scenario.specimen.size) == [d, d]
+        assert scenario.specimen.cell == cell and scenario.specimen.seed == seed
+        aggregates = scenario.aggregates
+        assert (aggregates.grading, aggregates.fraction) == ("fig5.17", 0.5)
+        assert (aggregates.d_min, aggregates.d_max) == (0.002, 0.008)
+        phases = scenario.phases
+        # Table 5.5: p = 0.6 in tension and compression in every phase
+        for material in (phases.matrix, phases.aggregate, phases.bond):
+            assert material.p == 0.6 and material.p_compression is None
+        assert phases.bond.eps_min == 0.0005 and scenario.loading.test == "tension"
+
+
+def _synthetic_case(tmp_path, monkeypatch, tail):
+    """Run the case on synthetic curves: linear to a peak that falls with size as Eq. 3.6
+    (D0 = 0.1 m), then ``tail[size]`` rows falling to 5 % of it (more rows, more
+    post-peak energy)."""
+    import mesolab.lattice.verify_cases as cases
+
+    def fake_run(data, out):
+        size = data["specimen"]["size"][0]
+        seed = data["specimen"]["seed"]
+        peak = 8e6 / np.sqrt(1 + size / 0.1) * (1 + 0.01 * seed)
+        strain = np.arange(11) * 3e-5  # peak at 3e-4
+        stress = peak * strain / strain[-1]
+        n = tail[size]
+        strain = np.append(strain, strain[-1] + 3e-5 * np.arange(1, n + 1))
+        stress = np.append(stress, np.linspace(0.9 * peak, 0.05 * peak, n))
+        curve = np.column_stack([np.arange(len(strain)), strain, stress,
+                                 np.zeros_like(strain), np.zeros_like(strain)])
+        return {"peak_stress": float(stress.max()), "strain_at_peak": 3e-4, "_curve": curve,
+                "_out": str(out)}
+
+    monkeypatch.setattr(cases, "run_scenario", fake_run)
+    tmp_path.mkdir(parents=True)
+    return dict(cases.case_size_effect(tmp_path, quick=True)["checks"])
+
+
+def _check(checks, start):
+    (passed,) = [value for label, value in checks.items() if label.startswith(start)]
+    return passed
+
+
+def test_ductility_check_asks_for_a_fall_at_every_size_step(tmp_path, monkeypatch):
+    falling = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 12, 0.1: 8, 0.2: 2})
+    assert _check(falling, "smaller specimens more ductile")
+    assert _check(falling, "smaller specimens stronger")
+    assert _check(falling, "size-effect law fitted")
+    # the smallest is still the most ductile, but 100 mm is less ductile than 200 mm
+    kinked = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 12, 0.1: 2, 0.2: 8})
+    assert not _check(kinked, "smaller specimens more ductile")
+    assert _check(kinked, "smaller specimens stronger")
+
+
+def test_work_of_fracture_check_reads_the_largest_against_the_smallest(tmp_path, monkeypatch):
+    # the work of fracture is L times the area under the curve: with equal tails the
+    # larger specimen's is the larger (L grows faster than the strength falls)
+    equal = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 5, 0.1: 5, 0.2: 5})
+    assert _check(equal, "work of fracture grows with size")
+    # a 50 mm specimen with a tail eight times as long outworks the 200 mm one
+    long_small = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 80, 0.1: 5, 0.2: 2})
+    assert not _check(long_small, "work of fracture grows with size")
