@@ -357,6 +357,13 @@ def case_size_effect(out: Path, quick: bool) -> dict:
     except Exception as error:  # e.g. strengths that do not fall with size
         rows.append(f"Eq. 3.6 fit not possible: {error}")
     smallest, largest = ([r[2] for r in results if r[0] == d] for d in (sizes[0], sizes[-1]))
+    (first, first_error), (last, last_error) = mean_error(smallest), mean_error(largest)
+    if not abs(first - last) > 2 * np.hypot(first_error, last_error):
+        # the check below reads the sign only; say when that sign is the seeds' scatter
+        # (full mode, 9 seeds at g = 1 mm: 0.01 +- 0.47 MPa, docs/verification.md)
+        rows.append("the strength difference of the smallest and largest specimens is "
+                    "inside twice its standard error: these seeds do not resolve a "
+                    "strength size effect (more seeds: --seeds N)")
     checks = [(f"smaller specimens stronger (Sect. 5.4; smallest minus largest: "
                f"{difference(smallest, largest, 1e6, 'MPa')})",
                mean[sizes[0]] > mean[sizes[-1]]),
