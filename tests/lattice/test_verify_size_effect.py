@@ -32,16 +32,17 @@ def test_scenarios_are_fig_5_21s_setting(quick, cell):
         assert phases.bond.eps_min == 0.0005 and scenario.loading.test == "tension"
 
 
-def _synthetic_case(tmp_path, monkeypatch, tail):
+def _synthetic_case(tmp_path, monkeypatch, tail, d0=0.1, rows=False):
     """Run the case on synthetic curves: linear to a peak that falls with size as Eq. 3.6
-    (D0 = 0.1 m), then ``tail[size]`` rows falling to 5 % of it (more rows, more
-    post-peak energy)."""
+    (``d0`` in m; ``None``: the same peak at every size), then ``tail[size]`` rows
+    falling to 5 % of it (more rows, more post-peak energy). Returns the checks (label:
+    passed), or with ``rows`` the report rows too."""
     import mesolab.lattice.verify_cases as cases
 
     def fake_run(data, out):
         size = data["specimen"]["size"][0]
         seed = data["specimen"]["seed"]
-        peak = 8e6 / np.sqrt(1 + size / 0.1) * (1 + 0.01 * seed)
+        peak = 8e6 / (np.sqrt(1 + size / d0) if d0 else 1.0) * (1 + 0.01 * seed)
         strain = np.arange(11) * 3e-5  # peak at 3e-4
         stress = peak * strain / strain[-1]
         n = tail[size]
@@ -54,7 +55,8 @@ def _synthetic_case(tmp_path, monkeypatch, tail):
 
     monkeypatch.setattr(cases, "run_scenario", fake_run)
     tmp_path.mkdir(parents=True)
-    return dict(cases.case_size_effect(tmp_path, quick=True)["checks"])
+    result = cases.case_size_effect(tmp_path, quick=True)
+    return (dict(result["checks"]), result["rows"]) if rows else dict(result["checks"])
 
 
 def _check(checks, start):
@@ -81,3 +83,13 @@ def test_work_of_fracture_check_reads_the_largest_against_the_smallest(tmp_path,
     # a 50 mm specimen with a tail eight times as long outworks the 200 mm one
     long_small = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 80, 0.1: 5, 0.2: 2})
     assert not _check(long_small, "work of fracture grows with size")
+
+
+def test_a_strength_difference_inside_the_seed_scatter_is_said_so(tmp_path, monkeypatch):
+    tail = {0.05: 12, 0.1: 8, 0.2: 2}
+    unresolved = "inside twice its standard error"
+    checks, rows = _synthetic_case(tmp_path / "a", monkeypatch, tail, rows=True)
+    assert not any(unresolved in row for row in rows)  # 0.8 MPa against 0.02 of scatter
+    # the same peak at every size but for the seeds' 1 % steps: the sign is the seeds'
+    checks, rows = _synthetic_case(tmp_path / "b", monkeypatch, tail, d0=None, rows=True)
+    assert any(unresolved in row for row in rows)
