@@ -217,4 +217,9 @@ def test_overlaps_beyond_the_time_step_bounds_assumption_are_reported(tmp_path, 
     assert summary["critical_time_step_observed"] < summary["time_step"]
     assert len(summary["warnings"]) == 1
     assert "proven critical time step" in summary["warnings"][0]
+    # the warning names the premise that the run went past, judged alone
+    assert summary["time_step_premises_exceeded"] == ["geometric"]
+    assert summary["largest_contact_ratio"] <= 1.0
+    assert "geometric stiffness |F| / d reached" in summary["warnings"][0]
+    assert "times the contacts" not in summary["warnings"][0]
     assert capsys.readouterr().err.count("warning: the contacts went past") == 1

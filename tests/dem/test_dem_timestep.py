@@ -16,6 +16,7 @@ import pytest
 from scipy.linalg import eigh
 
 from mesolab.core import Simulation
+from mesolab.core.engines import Engine
 from mesolab.dem import ContactLaw, SphereState, rebuild_contacts, standard_engines, timestep
 from mesolab.dem.contacts import bond_pairs
 
@@ -183,3 +184,54 @@ def test_observed_premises_of_a_dense_block_are_within_the_bounds_assumptions():
     assert law.critical_time_step(state) == bound
     law.observed = (2.0, 0.0)                         # twice the contacts: omega^2 doubles
     assert law.critical_time_step(state) == pytest.approx(bound / math.sqrt(2.0), rel=1e-12)
+
+
+class _Law(Engine):
+    """A stand-in for a contact law: its limit falls with the contact ratio and the
+    geometric stiffness it is told it saw (as ContactLaw's does)."""
+
+    observed = None
+    overlap = timestep.OVERLAP
+
+    def critical_time_step(self, state):
+        ratio, geometric = self.observed or (1.0, 0.0)
+        return 2.0 / math.sqrt(max(ratio, 1.0) * (1.0 + max(geometric, 1.0)))
+
+    def apply(self, state, simulation):
+        pass
+
+
+class _Surface(Engine):
+    """A stand-in for the coupling's surface contact: its limit falls with its overlap."""
+
+    overlap = 0.05
+
+    def critical_time_step(self, state):
+        return 2.0 / math.sqrt(1.0 + 10.0 * self.overlap)
+
+    def apply(self, state, simulation):
+        pass
+
+
+@pytest.mark.parametrize("premises, overlap, expected", [
+    ((1.5, 0.5), 0.0, ["contacts"]),           # more contacts; |F| / d below K_g
+    ((0.9, 4.0), 0.0, ["geometric"]),
+    ((2.0, 3.0), 0.2, ["contacts", "geometric", "overlap"]),
+    ((1.0, 1.0), 0.2, ["overlap"]),            # at the assumptions exactly: not past them
+])
+def test_each_premise_is_named_only_when_it_alone_lowers_the_bound(premises, overlap,
+                                                                    expected):
+    simulation = Simulation(SimpleNamespace(), [_Law(), _Surface()], time_step=0.1)
+    observations = {"premises": premises, "overlap": overlap}
+    assert timestep.exceeded_premises(simulation, observations) == expected
+    # judging them leaves the engines as they were
+    law, surface = simulation.engines
+    assert law.observed is None and surface.overlap == 0.05
+    verified = timestep.verified_time_step(simulation, observations)
+    assert verified < simulation.critical_time_step()
+    warning = timestep.observed_warning(0.2, time_step=1.0, verified=verified, spheres=10,
+                                        premises=premises, exceeded=tuple(expected))
+    assert ("times the contacts" in warning) == ("contacts" in expected)
+    assert ("geometric stiffness" in warning) == ("geometric" in expected)
+    assert ("surface overlap" in warning) == ("overlap" in expected)
+    assert "overlaps up to 20.0 %" in warning

@@ -264,18 +264,51 @@ def verified_time_step(simulation, observations: dict) -> float:
             setattr(target, name, value)
 
 
+def exceeded_premises(simulation, observations: dict) -> list[str]:
+    """Which of the bounds' premises a run went past, each judged alone: those whose
+    observed value, put in place of the assumption with the others left as assumed,
+    lowers the simulation's combined critical time step (:func:`verified_time_step`).
+    Names: ``"contacts"`` (a sphere had more contacts than its ``z``), ``"geometric"``
+    (``|F| / d`` above the assumed ``K_g``), ``"overlap"`` (an overlap past what an
+    engine with an ``overlap`` attribute assumes: the coupling's surface contact)."""
+    assumed = simulation.critical_time_step()
+    premises = observations.get("premises")
+    alone = {"overlap": {"overlap": observations.get("overlap", 0.0)}}
+    if premises is not None:
+        # (0, 0) leaves a law that takes the premises as assumed (and keeps it from
+        # taking the overlap instead, as verified_time_step does without premises)
+        alone["overlap"]["premises"] = (0.0, 0.0)
+        alone["contacts"] = {"premises": (premises[0], 0.0)}
+        alone["geometric"] = {"premises": (0.0, premises[1])}
+    return [name for name in ("contacts", "geometric", "overlap")
+            if name in alone and verified_time_step(simulation, alone[name]) < assumed]
+
+
 def observed_warning(largest: float, time_step: float, verified: float,
-                     spheres: int) -> str | None:
-    """The warning for a run of ``spheres`` spheres whose observed contacts (largest
-    overlap ``largest``, fraction of r_min) call for a bound ``verified`` [s] below its
-    ``time_step``; None when the time step is within it, or for a single sphere, whose
+                     spheres: int, premises: tuple[float, float] | None = None,
+                     exceeded: tuple[str, ...] = ()) -> str | None:
+    """The warning for a run of ``spheres`` spheres whose observed contacts call for a
+    bound ``verified`` [s] below its ``time_step``, naming the premises it went past
+    (``exceeded``, :func:`exceeded_premises`, with the run's worst ``premises``: contact
+    ratio and ``|F| / d`` in N/m) and its largest overlap ``largest`` (fraction of
+    r_min); None when the time step is within the bound, or for a single sphere, whose
     contacts the bounds count without the overlap (one on a convex solid, one per wall
     axis)."""
     if time_step <= verified or spheres <= 1:
         return None
-    return (f"the contacts went past the time-step bound's assumptions (overlaps up to "
-            f"{100 * largest:.1f} % of the smallest radius); for what the run saw, the "
-            f"proven critical time step is {verified:.4g} s, below the run's "
+    said = []
+    if "contacts" in exceeded:
+        said.append(f"a sphere had {premises[0]:.2f} times the contacts the bound counts "
+                    f"for it")
+    if "geometric" in exceeded:
+        said.append(f"the contact forces' geometric stiffness |F| / d reached "
+                    f"{premises[1]:.3g} N/m, above the bound's")
+    if "overlap" in exceeded:
+        said.append("a surface overlap went past the one the surface contact assumes")
+    return ("the contacts went past the time-step bound's assumptions ("
+            + "".join(f"{cause}; " for cause in said)
+            + f"overlaps up to {100 * largest:.1f} % of the smallest radius); for what the "
+            f"run saw, the proven critical time step is {verified:.4g} s, below the run's "
             f"{time_step:.4g} s (a smaller run.safety or stiffer contacts keep a run "
             f"within it)")
 
@@ -285,11 +318,17 @@ def report_observed(summary: dict, simulation, observations: dict, spheres: int,
     """Add ``critical_time_step_observed`` (:func:`verified_time_step`) to a run's
     ``summary``, which holds its ``largest_overlap``, and where the run's step is not
     within it (:func:`observed_warning`) a ``warnings`` entry, also printed to stderr as
-    ``mesolab COMMAND: warning: ...``."""
+    ``mesolab COMMAND: warning: ...``, and ``time_step_premises_exceeded``
+    (:func:`exceeded_premises`)."""
     verified = verified_time_step(simulation, observations)
     summary["critical_time_step_observed"] = verified
+    exceeded = ()
+    if simulation.time_step > verified and spheres > 1:
+        exceeded = tuple(exceeded_premises(simulation, observations))
     warning = observed_warning(summary["largest_overlap"], simulation.time_step, verified,
-                               spheres)
+                               spheres, premises=observations.get("premises"),
+                               exceeded=exceeded)
     if warning:
         summary["warnings"] = [warning]
+        summary["time_step_premises_exceeded"] = list(exceeded)
         print(f"mesolab {command}: warning: {warning}", file=sys.stderr)
