@@ -93,3 +93,6 @@ def test_a_strength_difference_inside_the_seed_scatter_is_said_so(tmp_path, monk
     # the same peak at every size but for the seeds' 1 % steps: the sign is the seeds'
     checks, rows = _synthetic_case(tmp_path / "b", monkeypatch, tail, d0=None, rows=True)
     assert any(unresolved in row for row in rows)
+    # Eq. 3.6 then runs D0 off to where the data cannot place it, and the report says so
+    assert any(row.startswith("D0 is not resolved") or row.startswith("Eq. 3.6 fit not")
+               for row in rows)

@@ -10,12 +10,13 @@ with a non-linear least-squares Marquardt-Levenberg algorithm (Fig. 3.19).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import OptimizeWarning, curve_fit
 
 from mesolab.errors import InputError
 
@@ -104,9 +105,14 @@ def fit_size_effect(size: Sequence[float], strength: Sequence[float],
         return size_effect_law(scaled_size, b_ft, np.abs(d0))
 
     try:
-        parameters, covariance = curve_fit(
-            model, size / size_scale, strength / stress_scale,
-            p0=(guess[0] / stress_scale, guess[1] / size_scale), method="lm", maxfev=10000)
+        with warnings.catch_warnings():
+            # a covariance that cannot be estimated (strengths nearly flat in D: D0 runs
+            # off) comes back as infinite errors, which the fit reports as such
+            warnings.simplefilter("ignore", OptimizeWarning)
+            parameters, covariance = curve_fit(
+                model, size / size_scale, strength / stress_scale,
+                p0=(guess[0] / stress_scale, guess[1] / size_scale), method="lm",
+                maxfev=10000)
     except RuntimeError as error:
         raise InputError(f"size-effect fit did not converge: {error}") from None
     errors = np.sqrt(np.clip(np.diag(covariance), 0.0, np.inf))
