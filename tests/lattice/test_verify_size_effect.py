@@ -32,11 +32,11 @@ def test_scenarios_are_fig_5_21s_setting(quick, cell):
         assert phases.bond.eps_min == 0.0005 and scenario.loading.test == "tension"
 
 
-def _synthetic_case(tmp_path, monkeypatch, tail, d0=0.1, rows=False):
+def _synthetic_case(tmp_path, monkeypatch, tail, d0=0.1):
     """Run the case on synthetic curves: linear to a peak that falls with size as Eq. 3.6
     (``d0`` in m; ``None``: the same peak at every size), then ``tail[size]`` rows
     falling to 5 % of it (more rows, more post-peak energy). Returns the checks (label:
-    passed), or with ``rows`` the report rows too."""
+    passed) and the report rows."""
     import mesolab.lattice.verify_cases as cases
 
     def fake_run(data, out):
@@ -56,7 +56,7 @@ def _synthetic_case(tmp_path, monkeypatch, tail, d0=0.1, rows=False):
     monkeypatch.setattr(cases, "run_scenario", fake_run)
     tmp_path.mkdir(parents=True)
     result = cases.case_size_effect(tmp_path, quick=True)
-    return (dict(result["checks"]), result["rows"]) if rows else dict(result["checks"])
+    return dict(result["checks"]), result["rows"]
 
 
 def _check(checks, start):
@@ -65,12 +65,12 @@ def _check(checks, start):
 
 
 def test_ductility_check_asks_for_a_fall_at_every_size_step(tmp_path, monkeypatch):
-    falling = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 12, 0.1: 8, 0.2: 2})
+    falling, _ = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 12, 0.1: 8, 0.2: 2})
     assert _check(falling, "smaller specimens more ductile")
     assert _check(falling, "smaller specimens stronger")
     assert _check(falling, "size-effect law fitted")
     # the smallest is still the most ductile, but 100 mm is less ductile than 200 mm
-    kinked = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 12, 0.1: 2, 0.2: 8})
+    kinked, _ = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 12, 0.1: 2, 0.2: 8})
     assert not _check(kinked, "smaller specimens more ductile")
     assert _check(kinked, "smaller specimens stronger")
 
@@ -78,21 +78,32 @@ def test_ductility_check_asks_for_a_fall_at_every_size_step(tmp_path, monkeypatc
 def test_work_of_fracture_check_reads_the_largest_against_the_smallest(tmp_path, monkeypatch):
     # the work of fracture is L times the area under the curve: with equal tails the
     # larger specimen's is the larger (L grows faster than the strength falls)
-    equal = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 5, 0.1: 5, 0.2: 5})
+    equal, _ = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 5, 0.1: 5, 0.2: 5})
     assert _check(equal, "work of fracture grows with size")
     # a 50 mm specimen with a tail eight times as long outworks the 200 mm one
-    long_small = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 80, 0.1: 5, 0.2: 2})
+    long_small, _ = _synthetic_case(tmp_path / "b", monkeypatch, {0.05: 80, 0.1: 5, 0.2: 2})
     assert not _check(long_small, "work of fracture grows with size")
 
 
 def test_a_strength_difference_inside_the_seed_scatter_is_said_so(tmp_path, monkeypatch):
     tail = {0.05: 12, 0.1: 8, 0.2: 2}
     unresolved = "inside twice its standard error"
-    checks, rows = _synthetic_case(tmp_path / "a", monkeypatch, tail, rows=True)
+    _, rows = _synthetic_case(tmp_path / "a", monkeypatch, tail)
     assert not any(unresolved in row for row in rows)  # 0.8 MPa against 0.02 of scatter
     # the same peak at every size but for the seeds' 1 % steps: the sign is the seeds'
-    checks, rows = _synthetic_case(tmp_path / "b", monkeypatch, tail, d0=None, rows=True)
+    _, rows = _synthetic_case(tmp_path / "b", monkeypatch, tail, d0=None)
     assert any(unresolved in row for row in rows)
     # Eq. 3.6 then runs D0 off to where the data cannot place it, and the report says so
     assert any(row.startswith("D0 is not resolved") or row.startswith("Eq. 3.6 fit not")
                for row in rows)
+
+
+def test_strengths_that_rise_with_size_are_reported_without_a_fit(tmp_path, monkeypatch):
+    # d0 < 0 makes the synthetic peak rise with size: Eq. 3.6 cannot be fitted, and the
+    # case must still report (the fit's failure once shadowed the strengths' errors)
+    checks, rows = _synthetic_case(tmp_path / "a", monkeypatch, {0.05: 12, 0.1: 8, 0.2: 2},
+                                   d0=-1.0)
+    assert any(row.startswith("Eq. 3.6 fit not possible") for row in rows)
+    assert not _check(checks, "size-effect law fitted")
+    assert not _check(checks, "smaller specimens stronger")
+    assert _check(checks, "smaller specimens more ductile")

@@ -354,11 +354,11 @@ def case_size_effect(out: Path, quick: bool) -> dict:
             rows.append("D0 is not resolved by these strengths: its standard error is "
                         "larger than D0 itself (more seeds: --seeds N)")
         fit_ok = True
-    except Exception as error:  # e.g. strengths that do not fall with size
-        rows.append(f"Eq. 3.6 fit not possible: {error}")
+    except Exception as failure:  # e.g. strengths that do not fall with size
+        rows.append(f"Eq. 3.6 fit not possible: {failure}")
     smallest, largest = ([r[2] for r in results if r[0] == d] for d in (sizes[0], sizes[-1]))
-    (first, first_error), (last, last_error) = mean_error(smallest), mean_error(largest)
-    if not abs(first - last) > 2 * np.hypot(first_error, last_error):
+    if not (abs(mean[sizes[0]] - mean[sizes[-1]])
+            > 2 * np.hypot(error[sizes[0]], error[sizes[-1]])):
         # the check below reads the sign only; say when that sign is the seeds' scatter
         # (full mode, 9 seeds at g = 1 mm: 0.01 +- 0.47 MPa, docs/verification.md)
         rows.append("the strength difference of the smallest and largest specimens is "
