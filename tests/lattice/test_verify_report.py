@@ -228,6 +228,54 @@ def test_seeds_option_sets_the_statistical_cases_seeds_in_every_process(tmp_path
     assert (tmp_path / "a" / "seeds").read_text() == "1,2,3"
 
 
+def _case_recording_mesh(out, quick):
+    # module level, for --jobs workers: runs one small lattice, records what it saw
+    data = _small()
+    summary = verify_runs.run_scenario(data, out / "run")
+    (out / "mesh").write_text(f"{data['specimen'].get('mesh')},{summary['beams']}")
+    return {"title": f"Case {out.name}", "thesis": "x", "rows": [], "checks": []}
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_mesh_option_builds_every_lattice_of_the_suite_with_that_mesh(tmp_path,
+                                                                      monkeypatch, jobs):
+    """``--mesh grid`` builds the suite's lattices with the thesis's non-Delaunay method,
+    in worker processes too: the scenario file says so, the case sees it, the lattice
+    has the grid's beams (a third more than Delaunay's), and the report's header and
+    reproduce lines carry the option. Without it a case keeps its own mesh; an unknown
+    mesh is refused before anything is written."""
+    from mesolab.errors import InputError
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    def beams(mesh):
+        data = _small()
+        data["specimen"]["mesh"] = mesh
+        return len(materials_and_phases(parse_scenario(data))[0].beams)
+
+    monkeypatch.setattr(verify, "CASES", {"a": _case_recording_mesh,
+                                          "b": _case_recording_mesh})
+    with pytest.raises(InputError, match="--mesh must be one of delaunay, grid"):
+        verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only=None,
+                                      mesh="voronoi"))
+    assert not (tmp_path / "report.md").exists()
+    args = argparse.Namespace(out=str(tmp_path), quick=True, only=None, jobs=jobs,
+                              mesh="grid")
+    assert verify.run(args) == 0
+    grid, delaunay = beams("grid"), beams("delaunay")
+    assert grid > 1.2 * delaunay
+    assert [(tmp_path / n / "mesh").read_text() for n in "ab"] == [f"grid,{grid}"] * 2
+    assert 'mesh = "grid"' in (tmp_path / "a" / "run" / "scenario.toml").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "every lattice on the grid mesh" in report
+    assert "`mesolab verify --quick --mesh grid --only a`" in report
+    assert verify._MESH["kind"] is None                        # reset after the run
+    assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only="a",
+                                         overwrite=True)) == 0
+    assert (tmp_path / "a" / "mesh").read_text() == f"None,{delaunay}"
+    assert "mesh" not in (tmp_path / "a" / "run" / "scenario.toml").read_text()
+
+
 def test_mean_error_is_the_standard_error_of_the_mean():
     mean, error = verify_cases.mean_error([1.0, 2.0, 3.0, 4.0])
     assert mean == 2.5

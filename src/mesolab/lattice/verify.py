@@ -24,6 +24,7 @@ from pathlib import Path
 
 from mesolab.lattice.verify_cases import CASES
 from mesolab.lattice.verify_runs import (
+    _MESH,
     _RESUME,
     _SEEDS,
     _SUITE,
@@ -33,7 +34,11 @@ from mesolab.lattice.verify_runs import (
 )
 from mesolab.record.files import create_output_folder
 
-__all__ = ["CASES", "add_arguments", "run", "run_case", "run_scenario", "runs_state"]
+__all__ = ["CASES", "MESHES", "add_arguments", "run", "run_case", "run_scenario",
+           "runs_state"]
+
+#: the meshes ``--mesh`` may set (``specimen.mesh``, Sect. 4.5.1)
+MESHES = ("delaunay", "grid")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -58,6 +63,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "tension_grading, size_effect with seeds 1..N instead of the "
                              "mode's 2-3; nooru_mohamed on lattices 1..N instead of one): "
                              "their trends lie within a few seeds' scatter (N >= 2)")
+    parser.add_argument("--mesh", choices=MESHES, default=None,
+                        help="build every lattice of the suite with this mesh (default: "
+                             "the cases' own, Delaunay); 'grid' is the thesis's "
+                             "non-Delaunay method of its 2D runs (r_max 1.9 g, alpha 20 "
+                             "deg): in 2D a third more beams and twice the springs, in 3D "
+                             "1.8x the beams and 3.3x the springs")
 
 
 def _plot(out: Path, name: str, result: dict) -> str | None:
@@ -113,6 +124,9 @@ def run(args) -> int:
     seeds = getattr(args, "seeds", None)
     if seeds is not None and not (isinstance(seeds, int) and seeds >= 2):
         raise InputError(f"--seeds must be an integer >= 2 (got {seeds!r})")
+    mesh = getattr(args, "mesh", None)
+    if mesh is not None and mesh not in MESHES:
+        raise InputError(f"--mesh must be one of {', '.join(MESHES)} (got {mesh!r})")
     if resume and overwrite:
         raise InputError("--resume and --overwrite exclude each other (got both)")
     if out.exists() and not out.is_dir():
@@ -123,22 +137,26 @@ def run(args) -> int:
     create_output_folder(out)
     _RESUME["active"] = bool(resume)
     _SEEDS["count"] = seeds
+    _MESH["kind"] = mesh
     try:
         return _run_cases(out, names, args.quick, jobs)
     finally:
         _RESUME["active"] = False
         _SEEDS["count"] = None
+        _MESH["kind"] = None
 
 
 def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
-             threads: int | None = None, seeds: int | None = None) -> dict:
+             threads: int | None = None, seeds: int | None = None,
+             mesh: str | None = None) -> dict:
     """Run one case into ``out/name`` and return its report section.
 
     Returns ``{"lines": [...], "failures": n, "compute": s}``: the Markdown section, the
     number of failed checks and the summed compute time of its runs. This is what a
     ``--jobs`` worker process runs (``function`` is passed, not looked up, so that a
     case defined elsewhere runs the same); ``threads`` sets that process's Numba threads
-    and ``seeds`` its statistical cases' seed count (``--seeds``; None keeps the one set).
+    and ``seeds`` its statistical cases' seed count (``--seeds``; None keeps the one set),
+    ``mesh`` the mesh of its lattices (``--mesh``; None keeps the one set).
     """
     if threads is not None:
         import numba
@@ -147,6 +165,8 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     _RESUME.update(active=bool(resume) or _RESUME["active"], reused=0)
     if seeds is not None:
         _SEEDS["count"] = seeds
+    if mesh is not None:
+        _MESH["kind"] = mesh
     _TALLY.update(runs=0, compute=0.0)
     _SUITE["root"] = out
     started = time.perf_counter()
@@ -174,21 +194,25 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     lines += ["", f"Wall time: {wall:.0f} s{reused}; compute time of its "
               f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
               "summary.json times, read-back runs included). Reproduce: `mesolab "
-              f"verify {'--quick ' if quick else ''}{_seeds_option()}--only {name}`.", ""]
+              f"verify {'--quick ' if quick else ''}{_suite_options()}--only {name}`.", ""]
     print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
     return {"lines": lines, "failures": failures, "compute": _TALLY["compute"]}
 
 
-def _seeds_option() -> str:
-    """The ``--seeds N`` of the command line that reproduces a report, or nothing."""
-    return f"--seeds {_SEEDS['count']} " if _SEEDS["count"] else ""
+def _suite_options() -> str:
+    """The ``--seeds N`` and ``--mesh KIND`` of the command line that reproduces a
+    report, or nothing."""
+    return ((f"--seeds {_SEEDS['count']} " if _SEEDS["count"] else "")
+            + (f"--mesh {_MESH['kind']} " if _MESH["kind"] else ""))
 
 
 def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
     header = ["# mesolab verify: Chapter 5 of the thesis", "",
               f"Mode: {'quick' if quick else 'full'}"
               + (f", seeds 1-{_SEEDS['count']} in the statistical cases" if _SEEDS["count"]
-                 else "") + ". Each run's scenario is "
+                 else "")
+              + (f", every lattice on the {_MESH['kind']} mesh" if _MESH["kind"] else "")
+              + ". Each run's scenario is "
               "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
               "mesolab's normalisation (elastic slope = E); compare trends and strains "
               "with the thesis, not its MPa values.", ""]
@@ -246,7 +270,8 @@ def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections:
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         pending = {pool.submit(run_case, CASES[name], out, name, quick,
-                               _RESUME["active"], threads, _SEEDS["count"]): name
+                               _RESUME["active"], threads, _SEEDS["count"],
+                               _MESH["kind"]): name
                    for name in names}
         try:
             while pending:

@@ -53,6 +53,14 @@ PROGRESS_SECONDS = 60.0
 _SEEDS = {"count": None}
 
 
+#: set by :func:`mesolab.lattice.verify.run` for ``--mesh KIND``: the mesh of every
+#: lattice of the suite (``specimen.mesh``; None keeps each case's own, Delaunay). The
+#: thesis built its 2D lattices of Chapter 5 with the non-Delaunay ``grid`` method
+#: (Tables 5.1-5.3, Sects. 5.2-5.3: r_max 1.9-2 g, alpha 20 deg, 180 000 beams at
+#: 200 x 200 mm), which ``grid`` with the specimen defaults (1.9 g, 20 deg) is.
+_MESH = {"kind": None}
+
+
 def seeds_for(default: tuple[int, ...]) -> tuple[int, ...]:
     """The seeds of a statistical case: 1..N under ``--seeds N``, else ``default``."""
     count = _SEEDS["count"]
@@ -71,7 +79,9 @@ def _run_label(out: Path) -> str:
 def run_scenario(data: dict, out: Path) -> dict:
     """Write ``out/scenario.toml`` and run it there (the same as ``mesolab run``).
 
-    Under ``mesolab verify --resume`` a run whose folder holds the same scenario is not
+    Under ``mesolab verify --mesh KIND`` the scenario's ``specimen.mesh`` is set to KIND
+    first (in ``data`` itself, so that the case sees what ran). Under ``mesolab verify
+    --resume`` a run whose folder holds the same scenario is not
     repeated: a finished one (``summary.json``) is read back, an interrupted one
     continues from its checkpoint (bit-identical to an uninterrupted run). A folder
     holding another scenario (the case changed) is run afresh.
@@ -81,6 +91,10 @@ def run_scenario(data: dict, out: Path) -> dict:
     from mesolab.lattice.scenario import parse_scenario
     from mesolab.lattice.setup_from_scenario import materials_and_phases
 
+    if _MESH["kind"] is not None:
+        # in place: a case that reads its scenario again after the run (to rebuild the
+        # specimen, e.g. tension_density's section stress) must see the mesh that ran
+        data["specimen"]["mesh"] = _MESH["kind"]
     text = dump_toml(data)
     scenario = parse_scenario(data)
     same = ((out / "scenario.toml").exists()
