@@ -273,6 +273,8 @@ def test_mesh_option_builds_every_lattice_of_the_suite_with_that_mesh(tmp_path,
     assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only="a",
                                          overwrite=True)) == 0
     assert (tmp_path / "a" / "mesh").read_text() == f"None,{delaunay}"
+    assert "Delaunay lattices (the thesis's 2D runs used the non-Delaunay grid" in (
+        tmp_path / "report.md").read_text()
     assert "mesh" not in (tmp_path / "a" / "run" / "scenario.toml").read_text()
 
 

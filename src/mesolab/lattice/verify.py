@@ -211,7 +211,9 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
               f"Mode: {'quick' if quick else 'full'}"
               + (f", seeds 1-{_SEEDS['count']} in the statistical cases" if _SEEDS["count"]
                  else "")
-              + (f", every lattice on the {_MESH['kind']} mesh" if _MESH["kind"] else "")
+              + (f", every lattice on the {_MESH['kind']} mesh" if _MESH["kind"] else
+                 ", Delaunay lattices (the thesis's 2D runs used the non-Delaunay grid: "
+                 "`--mesh grid`, docs/verification.md)")
               + ". Each run's scenario is "
               "`<case>/<run>/scenario.toml` (`mesolab run` reproduces it). Stresses use "
               "mesolab's normalisation (elastic slope = E); compare trends and strains "
