@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import typing
 from pathlib import Path
 
 from mesolab.lattice.verify_cases import CASES
@@ -33,12 +34,13 @@ from mesolab.lattice.verify_runs import (
     runs_state,
 )
 from mesolab.record.files import create_output_folder
+from mesolab.specimen.build import SpecimenConfig
 
 __all__ = ["CASES", "MESHES", "add_arguments", "run", "run_case", "run_scenario",
            "runs_state"]
 
-#: the meshes ``--mesh`` may set (``specimen.mesh``, Sect. 4.5.1)
-MESHES = ("delaunay", "grid")
+#: the meshes ``--mesh`` may set: those ``specimen.mesh`` accepts (Sect. 4.5.1)
+MESHES = typing.get_args(SpecimenConfig.model_fields["mesh"].annotation)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
