@@ -305,3 +305,65 @@ def test_scatter_difference_states_two_stds_with_their_uncertainty():
     assert verify_cases.scatter_difference(first, second, 1e6, "MPa") == \
         f"difference {(a - b) / 1e6:.2f} +- {error:.2f} MPa"
     assert "nan" in verify_cases.scatter_difference([1.0], [1.0, 2.0])
+
+
+def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
+    """Sect. 5.7 over several specimens: each check reads the seed medians, and the row
+    says on how many seeds the pair is ranked the thesis's way (post- over pre-peak
+    work: 80 mm 0.15 / 0.01 / 1.08, 160 mm 0.03 / 0.04 / 0.05, the grid study's seeds)."""
+    depths = (0.08, 0.16)
+    peaks = {0.08: [10.4e3, 12.4e3, 10.1e3], 0.16: [17.9e3, 18.3e3, 16.3e3]}
+    work = {0.08: [0.149, 0.010, 1.08], 0.16: [0.033, 0.037, 0.049]}
+    verdict = verify_cases.bending_verdicts(depths, peaks, work, [0.033, 0.032, 0.53],
+                                            [True] * 5 + [False])
+    checks = dict(verdict["checks"])
+    assert verdict["force"] == [10.4e3, 17.9e3]  # medians, not means
+    larger, = (label for label in checks if label.startswith("the larger beam"))
+    assert checks[larger] and "0.037 against 0.149" in larger and "2 of 3 seeds" in larger
+    same_p, = (label for label in checks if label.startswith("with p = 0.6"))
+    assert checks[same_p] and "0.033 against 0.149" in same_p and "2 of 3 seeds" in same_p
+    notch, = (label for label in checks if label.startswith("crack starts"))
+    assert not checks[notch] and "5 of 6 beams" in notch
+    ratio, = (label for label in checks if label.startswith("peak force ratio"))
+    assert checks[ratio] and "1.72" in ratio
+    assert "the larger beam is the more brittle on 2 of 3 seeds" in verdict["summary"]
+    # one seed: the same checks on its own values, the labels without seed counts
+    single = verify_cases.bending_verdicts(depths, {d: v[1:2] for d, v in peaks.items()},
+                                           {d: v[1:2] for d, v in work.items()}, [0.032],
+                                           [True, True])
+    single_checks = dict(single["checks"])
+    larger, = (label for label in single_checks if label.startswith("the larger beam"))
+    assert not single_checks[larger] and "seeds" not in larger  # 0.037 > 0.010
+    assert all(single_checks[label] for label in single_checks
+               if not label.startswith(("the larger", "with p")))
+
+
+def test_bending_case_runs_every_seed_in_its_own_folders(tmp_path, monkeypatch):
+    """``--seeds N`` gives the bending case specimens 1..N; seed 1 keeps the folder names
+    it had before (``--resume`` reads them back), the others are tagged."""
+    ran = []
+
+    def fake_run(data, out):
+        ran.append((out.name, data["specimen"]["seed"], data["aggregates"]["seed"],
+                    data["phases"]["preset"]))
+        small = data["loading"]["depth"] < 0.1
+        stiff = data["phases"]["preset"] == "three-phase-5.5"
+        # the thesis's beams: 2.5 / 4 kN, the larger and the p = 0.6 beam more brittle
+        return {"peak_force": 2.5e3 if small else 4e3, "deflection_at_peak": 1e-4,
+                "stop_reason": "force_below_fraction_of_peak",
+                "work": 0.02 if stiff else 0.1 if small else 0.05}
+
+    monkeypatch.setattr(verify_cases, "run_scenario", fake_run)
+    monkeypatch.setattr(verify_cases, "energy_ductility", lambda r: r["work"])
+    monkeypatch.setattr(verify_cases, "_bending_row", lambda d, named, r: (named, True))
+    monkeypatch.setitem(verify_runs._SEEDS, "count", 2)
+    result = verify_cases.case_bending(tmp_path, quick=True)
+    assert ran == [("D80mm", 1, 1, "three-phase"), ("D160mm", 1, 1, "three-phase"),
+                   ("D80mm_p0.6", 1, 1, "three-phase-5.5"),
+                   ("D80mm_seed2", 2, 2, "three-phase"), ("D160mm_seed2", 2, 2, "three-phase"),
+                   ("D80mm_seed2_p0.6", 2, 2, "three-phase-5.5")]
+    assert result["rows"][-1].startswith("medians over 2 seeds")
+    assert [label for label, _ in result["plot_force"]] == [
+        "D = 80 mm, seed 1", "D = 160 mm, seed 1", "D = 80 mm, seed 1, p = 0.6 in compression"]
+    assert len(result["checks"]) == 6 and all(ok for _, ok in result["checks"])
+    assert "on 2 of 2 seeds" in result["rows"][-1]
