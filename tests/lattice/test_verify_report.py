@@ -326,7 +326,12 @@ def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
     assert not checks[notch] and "5 of 6 beams" in notch
     ratio, = (label for label in checks if label.startswith("peak force ratio"))
     assert checks[ratio] and "1.72" in ratio
-    assert "the larger beam is the more brittle on 2 of 3 seeds" in verdict["summary"]
+    assert "the larger beam is the more brittle on 2 of 3 seeds (one-sided sign test p = 0.50)" \
+        in verdict["summary"] and "these seeds do not resolve that ranking" in verdict["summary"]
+    resolved = verify_cases.bending_verdicts(depths, {d: v * 2 for d, v in peaks.items()},
+                                             {0.08: [0.5] * 6, 0.16: [0.1] * 6}, [0.2] * 6,
+                                             [True] * 12)
+    assert "p = 0.02" in resolved["summary"] and "do not resolve" not in resolved["summary"]
     # one seed: the same checks on its own values, the labels without seed counts
     single = verify_cases.bending_verdicts(depths, {d: v[1:2] for d, v in peaks.items()},
                                            {d: v[1:2] for d, v in work.items()}, [0.032],
@@ -367,3 +372,12 @@ def test_bending_case_runs_every_seed_in_its_own_folders(tmp_path, monkeypatch):
         "D = 80 mm, seed 1", "D = 160 mm, seed 1", "D = 80 mm, seed 1, p = 0.6 in compression"]
     assert len(result["checks"]) == 6 and all(ok for _, ok in result["checks"])
     assert "on 2 of 2 seeds" in result["rows"][-1]
+
+
+def test_sign_test_is_the_binomial_tail_of_fair_coins():
+    """P(at least k of n heads) for a fair coin: all 7 of 7 is 1/128, 4 of 7 is half of
+    the outcomes (35 + 21 + 7 + 1 of 128), none of n is certain."""
+    assert verify_cases.sign_test(7, 7) == pytest.approx(1 / 128)
+    assert verify_cases.sign_test(4, 7) == pytest.approx(64 / 128)
+    assert verify_cases.sign_test(0, 5) == pytest.approx(1.0)
+    assert verify_cases.sign_test(5, 5) < 0.05 < verify_cases.sign_test(4, 5)

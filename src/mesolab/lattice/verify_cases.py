@@ -34,6 +34,7 @@ from mesolab.lattice.verify_statistics import (
     mean_error,
     quartiles,
     scatter_difference,
+    sign_test,
 )
 from mesolab.lattice.verify_two_phase import case_two_phase
 
@@ -528,12 +529,19 @@ def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
                f"post- over pre-peak work of the load (Sect. 5.7, Fig. 5.29 a, c; "
                f"{stiff:.3f} against {duct[small]:.3f}{over}{seeds_say(same_p_brittle)})",
                stiff < duct[small])]
+    # the checks read the medians' order only; a sign test says whether the seeds
+    # resolve it (on the thesis's mesh a beam snaps on most seeds and arrests its crack
+    # on a few, docs/verification.md)
+    p_larger, p_same = sign_test(larger_brittle, n), sign_test(same_p_brittle, n)
     summary = (f"medians over {n} seeds: peak force {force[0] / 1e3:.2f} / "
                f"{force[1] / 1e3:.2f} kN at D = {small * 1e3:.0f} / {large * 1e3:.0f} mm "
                f"(ratio {ratio:.2f}); post/pre-peak work {duct[small]:.3f} / "
                f"{duct[large]:.3f}, {stiff:.3f} with p = 0.6 in compression; the larger "
-               f"beam is the more brittle on {larger_brittle} of {n} seeds, the p = 0.6 "
-               f"beam on {same_p_brittle} of {n}")
+               f"beam is the more brittle on {larger_brittle} of {n} seeds (one-sided "
+               f"sign test p = {p_larger:.2f}), the p = 0.6 beam on {same_p_brittle} of "
+               f"{n} (p = {p_same:.2f})"
+               + ("; above 0.05 these seeds do not resolve that ranking (more: --seeds N)"
+                  if max(p_larger, p_same) > 0.05 else ""))
     return {"checks": checks, "force": force, "summary": summary}
 
 

@@ -50,3 +50,13 @@ def mean_error(values) -> tuple[float, float]:
     error = float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else \
         float("nan")
     return float(np.mean(values)), error
+
+
+def sign_test(wins: int, pairs: int) -> float:
+    """One-sided p of a paired sign test: the chance of at least ``wins`` of ``pairs``
+    seeds ranking a pair one way if each seed were a fair coin (ties count as losses).
+    For trends whose per-seed values are not normal (a beam snaps or arrests its crack:
+    the work ratio jumps by a decade), where a mean's standard error misleads."""
+    from scipy.stats import binomtest
+
+    return float(binomtest(wins, pairs, 0.5, alternative="greater").pvalue)
