@@ -8,7 +8,10 @@ enough that no bond fails in shear (raising it to 1.5 N changed nothing in a tri
 run).
 
 Numbers measured on these runs (seed 1, one time step of 4.8e-6 s for both, 2026-12-17),
-against which the tolerances are set: 938 bonds; peak 57.4 and 115.1 kPa (ratio 2.01)
+against which the tolerances are set (the packing is not bit-identical across CPUs:
+Numba compiles for the host, and on an AVX2 machine on 2026-12-21 seed 1 made 947
+bonds, peaks 59.0 and 118.2 kPa at strains 0.0163 and 0.0289, after 8 and 0 broken
+bonds): 938 bonds; peak 57.4 and 115.1 kPa (ratio 2.01)
 at strains 0.0148 and 0.0290, modulus 4.08 and 4.10 MPa; no bond broken at half the
 peak stress, one at 90 %, three and two at the peak; below half the peak 0.07 and 0.04
 peak strains past it, 7.2 and 4.3 % of it left at three peak strains; 60 and 90 % of
@@ -128,15 +131,23 @@ def test_failure_is_brittle(strength):
 
 def test_peak_stress_is_proportional_to_the_bond_strength():
     """Same packing, F_n^min doubled: every bond force, hence the stress, scales with the
-    strain until the first bond breaks, so the peak doubles in the quasi-static limit.
-    The strain rate is the same, so the stronger run loads twice as long and its
-    dashpot and inertia stresses are relatively half as large: 10 % covers that (runs:
-    2.01, strain at peak 1.97). The modulus is the packing's and stays the same."""
-    low, _, _ = pulled(STRENGTH)
-    high, _, _ = pulled(2 * STRENGTH)
+    strain until the first bond breaks, so the strain at the first break and the peak
+    double in the quasi-static limit. The strain rate is the same, so the stronger run
+    loads twice as long and its dashpot and inertia stresses are relatively half as
+    large: 5 % and 10 % cover that. The strain at peak is not checked: past the first
+    break the load redistributes, and how many bonds break before the peak is the
+    packing's (seed 1 on an AVX2 machine: 8 and 0 bonds, strain-at-peak ratio 1.77;
+    seeds 1-4 there: first-break ratio 1.990-2.008, peak 1.993-2.012). The modulus is
+    the packing's and stays the same."""
+    low, low_curve, _ = pulled(STRENGTH)
+    high, high_curve, _ = pulled(2 * STRENGTH)
     assert low["bonds_made"] == high["bonds_made"]                 # the same packing
+
+    def first_break(curve):
+        return curve[np.flatnonzero(curve[:, 3] > 0)[0], 1]
+
+    assert first_break(high_curve) / first_break(low_curve) == pytest.approx(2.0, rel=0.05)
     assert high["peak_stress"] / low["peak_stress"] == pytest.approx(2.0, rel=0.1)
-    assert high["strain_at_peak"] / low["strain_at_peak"] == pytest.approx(2.0, rel=0.1)
     assert high["young_modulus"] == pytest.approx(low["young_modulus"], rel=0.02)
 
 
@@ -174,9 +185,12 @@ def consolidated(count=150):
 def test_bonded_specimen_starts_at_rest_and_unloads_along_its_loading_line():
     """Bonded where it stands, the specimen carries no force; pulled to a third of its
     peak strain and pushed back, it retraces its loading line (the bonds are linear
-    springs; only the dashpots' rate term, reversed with the velocity, separates the
-    two branches: < 3 % of the largest stress, measured 1.7 %) and returns to zero
-    stress (measured 3e-5 of the largest)."""
+    springs) and returns to zero stress. The grips reverse from +v to -v within one
+    step, an impact: the first sample after it (25 steps) lies 3.1-3.7 % of the largest
+    stress below the loading line, and the specimen rings at 1.2-1.7 % after that
+    (packings 1-4 of 150 spheres, AVX2 machine, 2026-12-21), so the first sample is
+    left out of the pointwise check (3 %). The mean gap over the branch, the hysteresis,
+    is 0.03-0.11 % (checked: < 0.5 %); the end stress 5-7e-4 of the largest."""
     scenario, simulation, grips, bonds = consolidated()
     state = simulation.state
     speed = scenario.test.strain_rate * grips.length
@@ -197,7 +211,10 @@ def test_bonded_specimen_starts_at_rest_and_unloads_along_its_loading_line():
     assert largest > 0 and loading[-1, 0] == pytest.approx(0.004, rel=0.02)
     back = np.interp(unloading[:, 0], loading[:, 0], loading[:, 1])
     inside = unloading[:, 0] > loading[0, 0]
-    np.testing.assert_allclose(unloading[inside, 1], back[inside], atol=0.03 * largest)
+    gap = unloading[inside, 1] - back[inside]
+    np.testing.assert_allclose(unloading[inside, 1][1:], back[inside][1:],
+                               atol=0.03 * largest)                # after the impact
+    assert abs(gap.mean()) < 0.005 * largest                       # no hysteresis loop
     assert abs(unloading[-1, 0]) < 1e-6 and abs(unloading[-1, 1]) < 0.005 * largest
 
 
