@@ -212,8 +212,7 @@ def test_bonded_specimen_starts_at_rest_and_unloads_along_its_loading_line():
     back = np.interp(unloading[:, 0], loading[:, 0], loading[:, 1])
     inside = unloading[:, 0] > loading[0, 0]
     gap = unloading[inside, 1] - back[inside]
-    np.testing.assert_allclose(unloading[inside, 1][1:], back[inside][1:],
-                               atol=0.03 * largest)                # after the impact
+    assert np.abs(gap[1:]).max() < 0.03 * largest                  # after the impact
     assert abs(gap.mean()) < 0.005 * largest                       # no hysteresis loop
     assert abs(unloading[-1, 0]) < 1e-6 and abs(unloading[-1, 1]) < 0.005 * largest
 
