@@ -47,6 +47,23 @@ def _shear_lattice(dimension, **limits):
     return lattice
 
 
+def _threshold_in_a_gap(history, start, relative_gap=1e-6):
+    """A limit just above ``start`` that no recorded angle comes within a relative
+    ``relative_gap / 2`` of: the midpoint of the first gap of at least ``relative_gap``
+    between consecutive recorded values from ``start`` up.
+
+    The kernels compute the angles with the floating-point freedoms of their hot passes
+    (fused multiply-add where the CPU has it), SciPy computes them here without, so the
+    two agree to rounding, not bit for bit. A limit equal to a recorded value (as
+    ``start`` is) would make the test a coin toss on the CPU's rounding: without FMA
+    (``NUMBA_CPU_NAME=generic``) the kernel's value at ``start`` came out above it.
+    """
+    values = np.unique(history[history >= start])
+    gaps = np.flatnonzero(np.diff(values) > relative_gap * values[1:])
+    assert gaps.size, "no gap between the recorded angles to put the limit in"
+    return float(0.5 * (values[gaps[0]] + values[gaps[0] + 1]))
+
+
 @pytest.mark.parametrize("dimension", [2, 3])
 @pytest.mark.parametrize("limit", ["tau_max", "chi_max"])
 def test_angle_limit_removes_exactly_the_beams_past_it(dimension, limit):
@@ -61,7 +78,7 @@ def test_angle_limit_removes_exactly_the_beams_past_it(dimension, limit):
     assert free.state.alive.all()
     peak = history.max(axis=1)
     assert peak[-1] > peak[steps // 3] > 0, "the angles should grow with the load"
-    threshold = float(peak[steps // 2])
+    threshold = _threshold_in_a_gap(history, float(peak[steps // 2]))
     first = int(np.flatnonzero(peak > threshold)[0])
     assert 0 < first < steps
     expected = np.flatnonzero(history[first] > threshold)
