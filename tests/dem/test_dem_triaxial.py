@@ -1,7 +1,8 @@
 """Triaxial compression (App. B, Fig. B.3): isotropic consolidation by servo walls, then
 shearing at a constant strain rate under constant confinement.
 
-Four small runs share one loose packing of 150 spheres, consolidated with frictionless
+Small runs share one loose packing of 150 spheres (seed 4; the proportionality test
+adds packings 5 and 6), consolidated with frictionless
 contacts (the same dense specimen for every contact friction); they differ in the
 contact friction angle or the confining pressure.
 """
@@ -26,12 +27,13 @@ PRESSURE = 5.0e3           # Pa; K_n / (p d) = 800
 TOLERANCE = 0.01
 
 
-def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, **test):
-    """A triaxial scenario: contact friction ``friction`` [rad], confinement [Pa]."""
+def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, seed=4, **test):
+    """A triaxial scenario: contact friction ``friction`` [rad], confinement [Pa], packing
+    ``seed``."""
     side = (count * 4 / 3 * math.pi * 0.00125**3 / 0.23) ** (1 / 3)     # loose: 0.23
     return load({
         "packing": {"box": [side] * 3, "count": count, "radius_min": 0.001,
-                    "radius_max": 0.0015, "seed": 4},
+                    "radius_max": 0.0015, "seed": seed},
         "material": {"density": 2600.0, "normal_stiffness": 1.0e4,
                      "tangential_stiffness": 5.0e3, "friction_angle": math.degrees(friction),
                      "damping_ratio": 0.1},
@@ -44,11 +46,11 @@ def scenario(friction=0.5, pressure=PRESSURE, count=150, final_strain=0.05, **te
 
 
 @functools.cache
-def triaxial(friction=0.5, pressure=PRESSURE):
+def triaxial(friction=0.5, pressure=PRESSURE, seed=4):
     """Run once per session; (summary, curve rows, consolidation rows)."""
     with tempfile.TemporaryDirectory(prefix="dem-triaxial-") as folder:  # read, then removed
         out = Path(folder)
-        summary = run_scenario(scenario(friction, pressure), out)
+        summary = run_scenario(scenario(friction, pressure, seed=seed), out)
         curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
         consolidation = np.loadtxt(out / "consolidation.csv", delimiter=",", skiprows=1)
     return summary, curve, consolidation
@@ -93,13 +95,26 @@ def test_frictionless_spheres_mobilise_a_far_smaller_friction_angle():
 
 
 def test_cohesionless_strength_is_proportional_to_the_confinement():
-    """No cohesion, so q_peak ~ p: the mobilised friction angle is the same at p and
-    4 p within 4 degrees (the linear contacts are 4 times softer relative to p at 4 p,
-    K_n / (p d) = 800 and 200, which changes density and dilatancy a little)."""
-    low, _, _ = triaxial(0.5, PRESSURE)
-    high, _, _ = triaxial(0.5, 4 * PRESSURE)
-    assert abs(high["peak_friction_angle"] - low["peak_friction_angle"]) < 4.0
-    ratio = high["peak_deviator_stress"] / low["peak_deviator_stress"]
+    """No cohesion, so q_peak ~ p: over three packings the mean mobilised friction angle
+    is the same at p and 4 p within 4 degrees, and the mean peak deviator 3-5 times
+    larger (the linear contacts are 4 times softer relative to p at 4 p, K_n / (p d) =
+    800 and 200, which changes density and dilatancy a little).
+
+    One packing of 150 spheres does not decide it: its peak friction angle scatters by
+    a few degrees from packing to packing. Measured on seeds 1-8 (AMD EPYC, AVX2,
+    2026-12-22): 34.0-42.2 degrees at p, 33.5-41.1 at 4 p, a difference of -1.1 +- 2.5
+    (mean +- std; seed 3 alone +4.4, with a ratio of 5.12) and q ratios 3.14-5.12 (mean
+    3.74). The packing differs across CPUs, so a single-packing bound fails on about one
+    CPU in eight; the mean of packings 4-6 (-2.0 degrees, ratio 3.52 here) has a third
+    of that scatter in its variance."""
+    seeds = (4, 5, 6)
+    low = [triaxial(0.5, PRESSURE, seed)[0] for seed in seeds]
+    high = [triaxial(0.5, 4 * PRESSURE, seed)[0] for seed in seeds]
+    angle_low = np.mean([run["peak_friction_angle"] for run in low])
+    angle_high = np.mean([run["peak_friction_angle"] for run in high])
+    assert abs(angle_high - angle_low) < 4.0
+    ratio = (np.mean([run["peak_deviator_stress"] for run in high])
+             / np.mean([run["peak_deviator_stress"] for run in low]))
     assert 3.0 < ratio < 5.0
 
 
