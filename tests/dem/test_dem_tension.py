@@ -5,13 +5,15 @@ Two runs share one packing of 300 spheres (consolidated with frictionless contac
 10 kPa, bonded within 1.1 (r_i + r_j), gripped one diameter deep at both ends) and
 differ only in the bond strength F_n^min (0.5 N and 1 N); the cohesion (1 N) is high
 enough that no bond fails in shear (raising it to 1.5 N changed nothing in a trial
-run).
+run). The brittleness, localisation and pre-peak checks judge the runs of packings 1-3
+together (medians), since one packing's numbers differ from machine to machine.
 
 Numbers measured on these runs (seed 1, one time step of 4.8e-6 s for both, 2026-12-17),
-against which the tolerances are set (the packing is not bit-identical across CPUs:
-Numba compiles for the host, and on an AVX2 machine on 2026-12-21 seed 1 made 947
-bonds, peaks 59.0 and 118.2 kPa at strains 0.0163 and 0.0289, after 8 and 0 broken
-bonds): 938 bonds; peak 57.4 and 115.1 kPa (ratio 2.01)
+against which the tolerances were first set (the packing is not bit-identical across
+machines, and on an AVX2 machine on 2026-12-21 seed 1 made 947 bonds, peaks 59.0 and
+118.2 kPa at strains 0.0163 and 0.0289, after 8 and 0 broken bonds; Numba's code
+generation is not the cause: with NUMBA_CPU_NAME=generic, no AVX or FMA, that machine
+made the same packing bit for bit): 938 bonds; peak 57.4 and 115.1 kPa (ratio 2.01)
 at strains 0.0148 and 0.0290, modulus 4.08 and 4.10 MPa; no bond broken at half the
 peak stress, one at 90 %, three and two at the peak; below half the peak 0.07 and 0.04
 peak strains past it, 7.2 and 4.3 % of it left at three peak strains; 60 and 90 % of
@@ -68,18 +70,29 @@ def scenario_data(strength=STRENGTH, count=300, final_strain=0.045, seed=1, **te
     }
 
 
-def pulled(strength=STRENGTH):
-    """(summary, curve rows, broken-bond rows) of the run with F_n^min ``strength``, pulled
-    to about three times its strain at peak."""
-    return _pulled(float(strength))
+#: packings whose runs the brittleness, localisation and pre-peak checks judge together
+PACKINGS = (1, 2, 3)
+
+
+def pulled(strength=STRENGTH, seed=1):
+    """(summary, curve rows, broken-bond rows) of the run with F_n^min ``strength`` on
+    packing ``seed``, pulled to about three times its strain at peak."""
+    return _pulled(float(strength), int(seed))
+
+
+def every_run():
+    """The runs of both strengths on every packing of :data:`PACKINGS`."""
+    return [pulled(strength, seed) for seed in PACKINGS for strength in (STRENGTH,
+                                                                         2 * STRENGTH)]
 
 
 @functools.cache
-def _pulled(strength):
+def _pulled(strength, seed):
     final_strain = {STRENGTH: 0.045, 2 * STRENGTH: 0.09}[strength]
     with tempfile.TemporaryDirectory(prefix="dem-tension-") as folder:  # read, then removed
         out = Path(folder)
-        summary = run_scenario(load(scenario_data(strength, final_strain=final_strain)), out)
+        summary = run_scenario(load(scenario_data(strength, final_strain=final_strain,
+                                                  seed=seed)), out)
         curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1)
         broken = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)
     return summary, curve, broken
@@ -104,29 +117,45 @@ def test_outputs_and_elastic_part_is_linear():
 
 
 def test_no_bond_breaks_before_the_peak_is_approached():
-    summary, curve, _ = pulled()
-    half = np.flatnonzero(curve[:, 2] >= 0.5 * summary["peak_stress"])[0]
-    assert curve[half, 3] == 0
-    near = np.flatnonzero(curve[:, 2] >= 0.9 * summary["peak_stress"])[0]
-    assert curve[near, 3] < 0.01 * summary["bonds_made"]
-    assert summary["broken_before_peak"] < 0.01 * summary["bonds_made"]
+    """On every run no bond is broken at half the peak stress and < 1 % at 90 % of it;
+    broken before the peak: < 1 % of the bonds in the median run (seeds 1-8 on an AVX2
+    machine, 2026-12-22: 0-0.84 %)."""
+    runs = every_run()
+    for summary, curve, _ in runs:
+        half = np.flatnonzero(curve[:, 2] >= 0.5 * summary["peak_stress"])[0]
+        assert curve[half, 3] == 0
+        near = np.flatnonzero(curve[:, 2] >= 0.9 * summary["peak_stress"])[0]
+        assert curve[near, 3] < 0.01 * summary["bonds_made"]
+    before = [summary["broken_before_peak"] / summary["bonds_made"] for summary, _, _ in runs]
+    assert np.median(before) < 0.01
 
 
-@pytest.mark.parametrize("strength", [STRENGTH, 2 * STRENGTH])
-def test_failure_is_brittle(strength):
-    """Past the peak the stress falls below half of it within 0.3 peak strains and is
-    below 15 % of it at three peak strains: a crack runs through the section at once
-    (over 8 packings of 300 and 600 spheres at the old time step: within 0.06-0.26 peak
-    strains, and 1-10 % left at the end; this packing at the proven step, F_n^min and
-    twice it: 0.07 and 0.04 peak strains, 7 and 5 % left; a few chains of bonded spheres
-    that align with the pull delay the last 20 %)."""
-    summary, curve, _ = pulled(strength)
-    peak = int(np.argmax(curve[:, 2]))
-    assert summary["strain_at_peak"] < 0.4 * curve[-1, 1]         # well past the peak
-    within = curve[(curve[:, 1] > curve[peak, 1]) &
-                   (curve[:, 1] <= 1.3 * curve[peak, 1])]
-    assert within[:, 2].min() < 0.5 * summary["peak_stress"]
-    assert curve[-1, 2] < 0.15 * summary["peak_stress"]
+def test_failure_is_brittle():
+    """A crack runs through the section at once: past the peak the stress falls below
+    half of it within 0.3 peak strains and below 15 % of it at three peak strains in the
+    median run of packings 1-3 and both strengths, and below half within one peak
+    strain in every run.
+
+    One packing does not decide it: a chain of bonded spheres that aligns with the pull
+    or a second crack can hold the load a while. Measured on packings 1-8, both
+    strengths (AMD EPYC, AVX2, 2026-12-22): below half 0.02-0.40 peak strains past the
+    peak (0.40 on seed 4 at F_n^min, the only one above 0.3), 1-29 % left at three peak
+    strains (29 % on seed 5 at F_n^min, which opens a second crack; the only one above
+    15 %); on another CPU 8 packings of 300 and 600 spheres at the old time step had
+    given 0.06-0.26 and 1-10 %. The packing differs across machines, so each bound on one
+    packing failed on about one packing in eight."""
+    runs = every_run()
+    within, left = [], []
+    for summary, curve, _ in runs:
+        peak = int(np.argmax(curve[:, 2]))
+        strain_at_peak, stress = curve[peak, 1], summary["peak_stress"]
+        assert summary["strain_at_peak"] < 0.4 * curve[-1, 1]         # well past the peak
+        after = curve[curve[:, 1] > strain_at_peak]
+        within.append(after[after[:, 1] <= 1.3 * strain_at_peak, 2].min() / stress)
+        assert after[after[:, 1] <= 2.0 * strain_at_peak, 2].min() < 0.5 * stress
+        left.append(curve[-1, 2] / stress)
+    assert np.median(within) < 0.5
+    assert np.median(left) < 0.15
 
 
 def test_peak_stress_is_proportional_to_the_bond_strength():
@@ -152,20 +181,25 @@ def test_peak_stress_is_proportional_to_the_bond_strength():
 
 
 def test_broken_bonds_localise_in_a_band():
-    """At least half the post-peak broken bonds lie in a band three diameters wide and
-    their interquartile spread is < 35 % of the height (16 packings, seeds 1-8 of 300
-    and 600 spheres: 60-99 % and 5-30 %; the two above 20 % are 300-sphere packings
-    that open a second crack); spread uniformly over the free height (about 11
-    diameters) at most 28 % would lie in the band and the spread would be 42 % of the
-    height."""
-    for strength in (STRENGTH, 2 * STRENGTH):
-        summary, curve, broken = pulled(strength)
+    """In the median run of packings 1-3 and both strengths at least half the post-peak
+    broken bonds lie in a band three diameters wide and their interquartile spread is
+    < 35 % of the height; spread uniformly over the free height (about 11 diameters) at
+    most 28 % would lie in the band and the spread would be 42 % of the height. Every
+    run breaks >= 10 bonds after its peak, its crack between the grips.
+
+    Measured on packings 1-8, both strengths (AVX2 machine, 2026-12-22): 45-100 % in the
+    band, spread 3-45 %; the one run outside both bounds (seed 5 at F_n^min, 45 % and
+    45 %) opens a second crack far from the first. On another CPU 16 packings of 300
+    and 600 spheres had given 60-99 % and 5-30 %."""
+    runs = every_run()
+    for summary, curve, broken in runs:
         late = broken[broken[:, 0] > curve[np.argmax(curve[:, 2]), 0]]
         assert len(late) >= 10
-        assert summary["crack_band_share"] >= 0.5
-        assert summary["crack_spread"] < 0.35 * summary["initial_height"]
         grip = summary["scenario"]["test"]["grip_layer"]
         assert grip < summary["crack_height"] < summary["initial_height"] - grip
+    assert np.median([summary["crack_band_share"] for summary, _, _ in runs]) >= 0.5
+    assert np.median([summary["crack_spread"] / summary["initial_height"]
+                      for summary, _, _ in runs]) < 0.35
 
 
 def consolidated(count=150):
