@@ -134,7 +134,7 @@ def test_crack_starts_at_the_bottom_of_mid_span(tmp_path):
     step): first breaks at 3.6, 3.9, 6.3 % of the depth and 3.2, 1.5, 11.3 % of the
     span from mid-span (seed 3's first five lie just outside this test's 10 %; the
     test runs seed 1); crack offsets 4.7, 2.6, 3.2 %; reach 46, 38, 40 %; below 60 %
-    after 11, 2, 5 % more deflection. The packings differ across CPUs: on an AMD EPYC
+    after 11, 2, 5 % more deflection. The packings differ across machines: on an AMD EPYC
     with AVX2 (2026-12-22) seeds 1-8 gave first breaks at 5.7-10.2 % of the depth and
     1.2-6.2 % of the span, crack offsets 1.7-6.0 %, reach 45-73 %, and the force at
     0-23 % of the peak within half the peak deflection more: every bound holds on all
