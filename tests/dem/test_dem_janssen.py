@@ -19,6 +19,10 @@ only about a third of ``tan(phi) x`` their normal force (0.28-0.38 for the short
 columns at safety 0.9); Janssen's lambda 12.7-20.4 mm from the
 short columns and 10.1-18.4 mm from the tall ones (the seeds' means agree within 0.72-
 1.01: the short column, two widths tall, is where the base and the free top matter).
+The default tests' bounds over packings 1-8 (AMD EPYC, AVX2, 2026-12-22; packings differ
+across machines): sliding base 0.48-0.65 of the weight (bound 0.7), base and walls
+0.999-1.002, mobilised wall friction 0.16-0.23, frictionless base 0.985-1.005 (bound
+0.02 either side).
 """
 
 from __future__ import annotations
