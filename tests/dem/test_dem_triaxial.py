@@ -104,9 +104,9 @@ def test_cohesionless_strength_is_proportional_to_the_confinement():
     a few degrees from packing to packing. Measured on seeds 1-8 (AMD EPYC, AVX2,
     2026-12-22): 34.0-42.2 degrees at p, 33.5-41.1 at 4 p, a difference of -1.1 +- 2.5
     (mean +- std; seed 3 alone +4.4, with a ratio of 5.12) and q ratios 3.14-5.12 (mean
-    3.74). The packing differs across machines, so a single-packing bound fails on about one
-    CPU in eight; the mean of packings 4-6 (-2.0 degrees, ratio 3.52 here) has a third
-    of that scatter in its variance."""
+    3.74). The packing differs across machines, and a single-packing bound failed on one
+    packing in eight; the mean of packings 4-6 (-2.0 degrees, ratio 3.52 here) has a
+    third of one packing's variance."""
     seeds = (4, 5, 6)
     low = [triaxial(0.5, PRESSURE, seed)[0] for seed in seeds]
     high = [triaxial(0.5, 4 * PRESSURE, seed)[0] for seed in seeds]
