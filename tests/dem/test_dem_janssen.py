@@ -21,8 +21,10 @@ short columns and 10.1-18.4 mm from the tall ones (the seeds' means agree within
 1.01: the short column, two widths tall, is where the base and the free top matter).
 The default tests' bounds over packings 1-8 (AMD EPYC, AVX2, 2026-12-22; packings differ
 across machines): sliding base 0.48-0.65 of the weight (bound 0.7), base and walls
-0.999-1.002, mobilised wall friction 0.16-0.23, frictionless base 0.985-1.005 (bound
-0.02 either side).
+0.999-1.002, mobilised wall friction 0.16-0.23, frictionless base 1.000-1.0024 of the
+weight averaged over 20 000 steps (bound 0.01 either side; over 5 000 steps it had been
+0.985-1.005 against a bound of 0.02, the column's ringing), and 0.9999-1.0000 with the
+column's inertia counted (bound 0.002).
 """
 
 from __future__ import annotations
@@ -47,12 +49,15 @@ BOTTOM = 4
 
 
 def column(count: int, friction_angle: float, side: float = 0.01, seed: int = 1,
-           lowered: float = 4e-4, speed: float = 0.002) -> dict:
+           lowered: float = 4e-4, speed: float = 0.002, resting: int = 5_000) -> dict:
     """Settle ``count`` spheres in the box, then lower the base by ``lowered`` [m] at
     ``speed`` [m/s] (0: leave it) and average the wall forces over the second half of
-    the lowering (over 5 000 steps when it stays). Returns the base's and the base plus
-    the side walls' vertical force over the weight, the side walls' vertical over their
-    normal force, and the fill height H [m]."""
+    the lowering (over ``resting`` steps when it stays). Returns the base's and the base
+    plus the side walls' vertical force over the weight, the side walls' vertical over
+    their normal force, the column's vertical momentum gained over the averaging
+    window per unit of its duration, over the weight (``inertia``: what the walls' mean
+    force differs from the weight by, by Newton's second law), and the fill height H
+    [m]."""
     rng = np.random.default_rng(seed)
     radius = draw_radii(count, 0.001, 0.00125, rng)
     height = count * (4 / 3 * math.pi * 0.00113**3) / (0.3 * side * side)  # loose fill
@@ -69,13 +74,14 @@ def column(count: int, friction_angle: float, side: float = 0.01, seed: int = 1,
     # it could hold weight as a friction would: the equilibrium is judged without it
     simulation.engines[-1].local_damping = 0.0
     simulation.run(5_000)
-    samples = 500
+    samples = resting // 10
     if lowered > 0:
         steps = int(round(lowered / (speed * simulation.time_step)))
         state.wall_velocity[BOTTOM] = -speed
         simulation.run(steps - steps // 2)
         samples = steps // 20
     base = shear = normal = 0.0
+    momentum = float(state.mass @ state.velocity[:, 2])
     for _ in range(samples):
         simulation.run(10)
         on_base = state.wall_contact[:, 1] == BOTTOM
@@ -85,8 +91,10 @@ def column(count: int, friction_angle: float, side: float = 0.01, seed: int = 1,
         shear += side_force[:, 2].sum() / samples
         normal += np.abs(side_force[np.arange(len(axis)), axis]).sum() / samples
     weight = float(state.mass.sum()) * 9.81
+    gained = float(state.mass @ state.velocity[:, 2]) - momentum
     return {"base": base / weight, "total": (base + shear) / weight,
             "mobilised": shear / normal if normal > 0 else 0.0,
+            "inertia": gained / (samples * 10 * simulation.time_step) / weight,
             "height": float(state.top() - state.wall_position[BOTTOM])}
 
 
@@ -97,9 +105,15 @@ def janssen_length(height: float, share: float) -> float:
 
 
 def test_frictionless_walls_leave_the_whole_weight_on_the_base():
-    settled = column(150, 0.0, lowered=0.0)
-    assert settled["base"] == pytest.approx(1.0, abs=0.02)
+    settled = column(150, 0.0, lowered=0.0, resting=20_000)
     assert settled["total"] == settled["base"]                  # no wall friction at all
+    # Undamped, the column at rest still rings, so over a window the base's mean force
+    # differs from the weight by the momentum the column gained in it: over 5 000 steps
+    # by up to 0.015 of the weight (packing 6), over 20 000 by at most 0.0024 (packings
+    # 1-8). With that inertia counted the base carries the weight to 1e-4; what is left
+    # is the sampling of the force every tenth step.
+    assert settled["base"] - settled["inertia"] == pytest.approx(1.0, abs=2e-3)
+    assert settled["base"] == pytest.approx(1.0, abs=0.01)
 
 
 def test_frictional_walls_carry_part_of_the_weight_of_a_sliding_column():
