@@ -56,6 +56,9 @@ def _describe(error: dict[str, Any], prefix: str) -> str:
     message = error.get("msg", "is invalid")
     message = message[0].lower() + message[1:] if message else message
     message = message.removeprefix("value error, ")
+    if not location and isinstance(got, dict) and "(got " in message:
+        # a check across a table's keys names its own values: the whole table adds nothing
+        return f"{key}: {message}"
     return f"{key}: {message} (got {got!r})"
 
 

@@ -205,7 +205,11 @@ def test_rotated_specimen_gives_the_same_curve(finished, tmp_path):
 
 
 BAD = [
-    ("[specimen]\nsize = [0.02, -0.02]\n", "size"),
+    # a check across keys names the value it rejects, not the whole table
+    ("[specimen]\nsize = [0.02, -0.02]\n",
+     "specimen: size must be > 0 m in every direction (got [0.02, -0.02])"),
+    ("[specimen]\nsize = [0.02, 0.02]\ncell = 0.015\n",
+     "specimen: cell must be at most half the smallest side, 0.02 m (got 0.015)"),
     ("[specimen]\ncell = -0.001\n", "specimen.cell"),
     ("[specimen]\ncolour = 1\n", "specimen.colour is not a known key"),
     ("[specimen]\nirregularity = 'high'\n", "specimen.irregularity"),

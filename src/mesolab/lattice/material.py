@@ -60,7 +60,7 @@ class Material(Strict):
     def _finite(self) -> Material:
         for name, value in self:
             if value is not None and not np.isfinite(value):
-                raise ValueError(f"{name} must be finite")
+                raise ValueError(f"{name} must be finite (got {value})")
         return self
 
     @property

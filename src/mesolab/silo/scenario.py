@@ -150,7 +150,7 @@ class RunTable(Strict):
         if self.steps is not None and self.until_empty:
             raise ValueError("give either steps or until_empty = true, not both")
         if any(s < 0 for s in self.snapshots):
-            raise ValueError("snapshots must be steps >= 0")
+            raise ValueError(f"snapshots must be steps >= 0 (got {self.snapshots})")
         return self
 
 

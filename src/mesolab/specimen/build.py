@@ -68,11 +68,12 @@ class SpecimenConfig(Strict):
     def _consistent(self) -> SpecimenConfig:
         if len(self.size) != self.dimension:
             raise ValueError(f"size must have {self.dimension} entries for dimension "
-                             f"{self.dimension}")
+                             f"{self.dimension} (got {self.size})")
         if any(v <= 0 for v in self.size):
-            raise ValueError("size must be > 0 m in every direction")
+            raise ValueError(f"size must be > 0 m in every direction (got {self.size})")
         if min(self.size) < 2 * self.cell:
-            raise ValueError(f"cell {self.cell} m must be at most half the smallest side")
+            raise ValueError(f"cell must be at most half the smallest side, "
+                             f"{min(self.size)} m (got {self.cell})")
         return self
 
 
