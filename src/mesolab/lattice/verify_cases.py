@@ -33,6 +33,7 @@ from mesolab.lattice.verify_statistics import (
     difference,
     mean_error,
     quartiles,
+    resolved,
     scatter_difference,
     sign_test,
 )
@@ -179,6 +180,13 @@ def case_tension_density(out: Path, quick: bool) -> dict:
                     "at low density (the size and g both matter; at g = 1 mm the 25 % "
                     "specimens of 10 and 20 cm peak at 6.0-6.3e-4, the top of the thesis's "
                     "range: docs/concrete.md, Sect. 5.3 part)")
+    if not resolved(column(2, 0), column(2, -1)):
+        # the strength check below reads the sign only; say when that sign is the
+        # seeds' scatter (docs/verification.md, 2026-12-22: at 10 cm, g = 1 mm, seeds
+        # 1-20 give 0.34 +- 0.21 MPa; at 5 cm, g = 2 mm, 30 seeds give 2.3 +- 0.4 MPa)
+        rows.append(f"the strength difference of the lowest and highest density is inside "
+                    f"twice its standard error: these {len(seeds)} seeds do not resolve "
+                    f"it (more seeds: --seeds N; at 10 cm, g = 1 mm twenty do not either)")
     # The thesis's MPa are on its own stress scale: Eq. 4.24 summed per crossing beam
     # (the 2007 StrainRecorder sums eps |n_y| k_l, so a beam's share is k_l E eps, with
     # k_l = 0.07-0.3), not on a scale whose elastic slope is E. "Of the order of" is
@@ -358,8 +366,7 @@ def case_size_effect(out: Path, quick: bool) -> dict:
     except Exception as failure:  # e.g. strengths that do not fall with size
         rows.append(f"Eq. 3.6 fit not possible: {failure}")
     smallest, largest = ([r[2] for r in results if r[0] == d] for d in (sizes[0], sizes[-1]))
-    if not (abs(mean[sizes[0]] - mean[sizes[-1]])
-            > 2 * np.hypot(error[sizes[0]], error[sizes[-1]])):
+    if not resolved(smallest, largest):
         # the check below reads the sign only; say when that sign is the seeds' scatter
         # (full mode, 9 seeds at g = 1 mm: 0.01 +- 0.47 MPa, docs/verification.md)
         rows.append("the strength difference of the smallest and largest specimens is "

@@ -20,6 +20,14 @@ def difference(first, second, scale: float = 1.0, unit: str = "",
             + (f" {unit}" if unit else ""))
 
 
+def resolved(first, second) -> bool:
+    """Whether two seed sets' means differ by more than twice the difference's standard
+    error (False when either set has one value): the report adds a row saying so when
+    a trend check's sign is inside the seeds' scatter."""
+    (a, a_error), (b, b_error) = mean_error(first), mean_error(second)
+    return bool(abs(a - b) > 2.0 * np.hypot(a_error, b_error))
+
+
 def scatter_difference(first, second, scale: float = 1.0, unit: str = "",
                        decimals: int = 2) -> str:
     """``std(first) - std(second)`` of two seed sets' sample standard deviations with
