@@ -39,3 +39,22 @@ def test_a_thread_count_below_one_exits_2_with_one_line(value, capsys, tmp_path)
     assert main(["bench", "--threads", value]) == 2
     error = capsys.readouterr().err.strip()
     assert error == f"mesolab bench: error: --threads must be >= 1 (got {value})"
+
+
+def test_more_threads_than_numba_sees_are_capped_and_said(capsys):
+    import numba
+
+    from mesolab.cli import _set_threads
+
+    available = numba.config.NUMBA_NUM_THREADS
+    previous = numba.get_num_threads()
+    try:
+        _set_threads(available + 7)
+        assert numba.get_num_threads() == available
+        assert capsys.readouterr().err.strip() == (
+            f"mesolab: --threads {available + 7} is more than the {available} Numba "
+            f"sees here; using {available}")
+        _set_threads(available)                     # at the limit: nothing to say
+        assert capsys.readouterr().err == ""
+    finally:
+        numba.set_num_threads(previous)

@@ -107,7 +107,12 @@ def _set_threads(threads: int | None) -> None:
     # has imported Numba by now, and once the thread pool runs a changed variable makes
     # every later compilation fail ("Cannot set NUMBA_NUM_THREADS to a different value
     # once the threads have been launched"), i.e. every run on a fresh kernel cache
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    available = numba.config.NUMBA_NUM_THREADS
+    if threads > available:
+        # said, not refused: a scenario written on a larger machine should still run here
+        print(f"mesolab: --threads {threads} is more than the {available} Numba sees "
+              f"here; using {available}", file=sys.stderr)
+    numba.set_num_threads(min(threads, available))
 
 
 def main(argv: list[str] | None = None) -> int:
