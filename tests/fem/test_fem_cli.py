@@ -97,6 +97,8 @@ def parse(text):
 @pytest.mark.parametrize("old, new, message", [
     ("scheme", "colour = 'red'\nscheme", "mesh.colour is not a known key"),
     ("[6, 2, 2]", "[6, 2]", "mesh.divisions: must be 3 integers"),
+    ("[6, 2, 2]", "[2000, 2000, 2000]",            # refused at load, not after allocating
+     r"mesh.divisions: would make about 4e\+10 tetrahedra, which need at least"),
     ("length = 0.2", "length = 0.2\nfile = 'beam.msh'", "mesh.length does not apply with mesh.file"),
     ("length = 0.2", "", "mesh.length is required"),
     ("density = 2400.0", "density = -1.0", "material.density"),

@@ -211,6 +211,9 @@ BAD = [
     ("[specimen]\nsize = [0.02, 0.02]\ncell = 0.015\n",
      "specimen: cell must be at most half the smallest side, 0.02 m (got 0.015)"),
     ("[specimen]\ncell = -0.001\n", "specimen.cell"),
+    # refused before anything is built, not after minutes of allocating (the memory
+    # figure in the message is the machine's)
+    ("[specimen]\ncell = 1e-9\n", "specimen: cell gives about 1e+16 nodes, which need"),
     ("[specimen]\ncolour = 1\n", "specimen.colour is not a known key"),
     ("[specimen]\nirregularity = 'high'\n", "specimen.irregularity"),
     ("[loading]\nstop_at_fraction_of_peak = 1.5\n", "loading.stop_at_fraction_of_peak"),

@@ -17,12 +17,14 @@ value is a one-line :class:`InputError` naming its key.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
 from mesolab.config import Strict, validate
 from mesolab.errors import InputError
+from mesolab.memory import too_large
 
 TABLES = ("mesh", "material", "test", "run")
 BOX_KEYS = ("length", "width", "height", "divisions")
@@ -59,6 +61,12 @@ class MeshTable(Strict):
     def _divisions(cls, value):
         if value is not None and (len(value) != 3 or min(value) < 1 or max(value) > 2000):
             raise ValueError("must be 3 integers in 1..2000")
+        if value is not None:
+            # five tetrahedra a box at the least (scheme "five"; "six" has six), 263
+            # bytes each (README: the 100 800-element benchmark, bench_fem.py)
+            reason = too_large(5 * math.prod(value), 263.0, "tetrahedra")
+            if reason:
+                raise ValueError(f"would make {reason}")
         return value
 
     def check_source(self) -> None:

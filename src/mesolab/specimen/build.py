@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -14,12 +15,20 @@ from pydantic import Field, model_validator
 
 from mesolab.config import Strict
 from mesolab.errors import InputError
+from mesolab.memory import too_large
 from mesolab.specimen.beams import delaunay_beams, proximity_beams
 from mesolab.specimen.grid import random_points
 from mesolab.specimen.shapes import drop_orphan_nodes, remove_beams_in_boxes
 
 #: Delaunay edges longer than this many cells are dropped (slivers on flat faces).
 DELAUNAY_MAX_LENGTH = 3.0
+
+#: Bytes a running lattice takes per node at the least (float32 state): 2D 3.0 beams
+#: a node at 131 bytes a beam, 3D 10.8 beams at 831 bytes (docs/lattice.md, measured
+#: 2026-12-14). A specimen whose nodes need more than the machine's memory even at
+#: these figures is refused before anything is built; a low bound, so that no run
+#: that could fit is refused.
+LEAST_BYTES_PER_NODE = {2: 390.0, 3: 9_000.0}
 
 
 class Notch(Strict):
@@ -74,6 +83,10 @@ class SpecimenConfig(Strict):
         if min(self.size) < 2 * self.cell:
             raise ValueError(f"cell must be at most half the smallest side, "
                              f"{min(self.size)} m (got {self.cell})")
+        nodes = math.prod(side / self.cell for side in self.size)
+        reason = too_large(nodes, LEAST_BYTES_PER_NODE[self.dimension], "nodes")
+        if reason:
+            raise ValueError(f"cell gives {reason} (got {self.cell})")
         return self
 
 
