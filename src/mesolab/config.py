@@ -44,6 +44,31 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise InputError(f"scenario file {str(path)!r} cannot be read: {error.strerror}") from None
 
 
+def _union_merged(errors: list[dict[str, Any]]) -> dict[str, Any]:
+    """The first error, with the other members of its union folded in.
+
+    A value checked against ``float | Literal["auto"]`` fails once per member, at
+    locations ``(..., "step", "float")`` and ``(..., "step", "literal['auto']")``: one
+    line should say ``loading.step: input should be a valid number or 'auto'``, not name
+    the first member as if it were a key.
+    """
+    first = errors[0]
+    location = tuple(first.get("loc", ()))
+    if len(location) < 2 or not isinstance(location[-1], str):
+        return first
+    members = [e for e in errors if len(e.get("loc", ())) == len(location)
+               and tuple(e["loc"])[:-1] == location[:-1]]
+    if len(members) < 2:
+        return first
+    wanted = []
+    for member in members:
+        text = member.get("msg", "")
+        text = text.removeprefix("Input should be ").split(", unable to")[0]
+        if text not in wanted:
+            wanted.append(text)
+    return {**first, "loc": location[:-1], "msg": "Input should be " + " or ".join(wanted)}
+
+
 def _describe(error: dict[str, Any], prefix: str) -> str:
     location = ".".join(str(part) for part in error.get("loc", ()))
     key = f"{prefix}.{location}" if prefix and location else (prefix or location or "value")
@@ -81,4 +106,4 @@ def validate(model: type[Model], data: Any, prefix: str = "") -> Model:
     try:
         return model.model_validate(data)
     except ValidationError as error:
-        raise InputError(_describe(error.errors()[0], prefix)) from None
+        raise InputError(_describe(_union_merged(error.errors()), prefix)) from None

@@ -211,6 +211,11 @@ BAD = [
     ("[specimen]\nsize = [0.02, 0.02]\ncell = 0.015\n",
      "specimen: cell must be at most half the smallest side, 0.02 m (got 0.015)"),
     ("[specimen]\ncell = -0.001\n", "specimen.cell"),
+    # a value of a union (a number or 'auto') gets one line for the whole union
+    ("[loading]\nstep = 'fast'\n",
+     "loading.step: input should be a valid number or 'auto' (got 'fast')"),
+    ("[loading]\nstep = -1e-8\n",
+     "loading.step: input should be greater than 0 or 'auto' (got -1e-08)"),
     # refused before anything is built, not after minutes of allocating (the memory
     # figure in the message is the machine's)
     ("[specimen]\ncell = 1e-9\n", "specimen: cell gives about 1e+16 nodes, which need"),

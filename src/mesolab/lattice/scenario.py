@@ -6,7 +6,7 @@ Each table maps one-to-one onto a pydantic model; see ``examples/*.toml``. SI un
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field
 
@@ -27,7 +27,8 @@ class LoadingConfig(Strict):
                   "nooru_mohamed"] = "tension"
     edges: Literal["smooth", "rough"] = "smooth"
     axis: Literal["x", "y", "z"] | None = None  # default: y in 2D, z in 3D
-    step: float | Literal["auto"] = "auto"  # m per step (rad per step for torsion)
+    # m per step (rad per step for torsion); the test sets the sign, so > 0
+    step: Annotated[float, Field(gt=0)] | Literal["auto"] = "auto"
     max_strain: float = Field(0.001, gt=0)
     stop_at_fraction_of_peak: float = Field(0.2, gt=0, lt=1)
     max_steps: int = Field(200_000, ge=1)
@@ -220,6 +221,4 @@ def step_size(scenario: Scenario, eps_min: float) -> float:
         if scenario.loading.test == "torsion":  # rotation per step: t over the bar radius
             t /= 0.5 * min(scenario.specimen.size[:2])
         return t
-    if not step > 0:
-        raise InputError(f"loading.step must be > 0 or 'auto' (got {step})")
-    return float(step)
+    return float(step)  # > 0: LoadingConfig checks it
