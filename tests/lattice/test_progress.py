@@ -76,11 +76,11 @@ def test_past_its_bound_a_line_gives_no_time_left():
 def test_a_bending_run_is_bounded_by_its_deflection_and_reports_force(tmp_path):
     """The bound of a deflection-controlled beam is max_deflection (D/200) over the
     increment, not max_strain; its lines give the load point's deflection and force."""
-    from mesolab.lattice import verify_cases
+    from mesolab.lattice import verify_bending
     from mesolab.lattice.runner import LatticeRun
     from mesolab.lattice.scenario import parse_scenario
 
-    data = verify_cases.bending(0.04, 0.004)
+    data = verify_bending.bending(0.04, 0.004)
     data["loading"]["max_steps"] = 600
     run = LatticeRun(parse_scenario(data), tmp_path, quiet=True)
     assert run.step_bound() == 600  # max_steps first

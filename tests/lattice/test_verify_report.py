@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 import pytest
 
-from mesolab.lattice import verify, verify_cases, verify_runs
+from mesolab.lattice import verify, verify_bending, verify_runs, verify_statistics
 
 
 def test_report_keeps_finished_cases_when_the_suite_is_interrupted(tmp_path, monkeypatch):
@@ -279,10 +279,10 @@ def test_mesh_option_builds_every_lattice_of_the_suite_with_that_mesh(tmp_path,
 
 
 def test_mean_error_is_the_standard_error_of_the_mean():
-    mean, error = verify_cases.mean_error([1.0, 2.0, 3.0, 4.0])
+    mean, error = verify_statistics.mean_error([1.0, 2.0, 3.0, 4.0])
     assert mean == 2.5
     assert error == pytest.approx(np.std([1, 2, 3, 4], ddof=1) / 2.0)
-    assert np.isnan(verify_cases.mean_error([7.0])[1])
+    assert np.isnan(verify_statistics.mean_error([7.0])[1])
 
 
 def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
@@ -290,10 +290,10 @@ def test_difference_and_quartiles_state_a_trend_with_its_uncertainty():
     error (sqrt(se1^2 + se2^2)), scaled to the unit shown; and the middle half of a set."""
     first, second = [9e6, 11e6, 10e6, 12e6], [8e6, 8e6, 9e6, 7e6]
     se = np.hypot(np.std(first, ddof=1) / 2, np.std(second, ddof=1) / 2) / 1e6
-    assert verify_cases.difference(first, second, 1e6, "MPa") == f"difference 2.50 +- {se:.2f} MPa"
-    assert verify_cases.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
-    assert verify_cases.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
-    assert verify_cases.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"
+    assert verify_statistics.difference(first, second, 1e6, "MPa") == f"difference 2.50 +- {se:.2f} MPa"
+    assert verify_statistics.difference([0.1, 0.3], [0.2, 0.2]) == "difference 0.00 +- 0.10"
+    assert verify_statistics.quartiles([0.0, 1.0, 2.0, 3.0, 4.0]) == "quartiles 1.00-3.00"
+    assert verify_statistics.quartiles([1.0, float("nan"), 3.0]) == "quartiles 1.50-2.50"
 
 
 def test_scatter_difference_states_two_stds_with_their_uncertainty():
@@ -302,9 +302,9 @@ def test_scatter_difference_states_two_stds_with_their_uncertainty():
     first, second = [9e6, 11e6, 10e6, 12e6], [8e6, 8e6, 9e6, 7e6]
     a, b = np.std(first, ddof=1), np.std(second, ddof=1)
     error = np.hypot(a, b) / np.sqrt(6) / 1e6
-    assert verify_cases.scatter_difference(first, second, 1e6, "MPa") == \
+    assert verify_statistics.scatter_difference(first, second, 1e6, "MPa") == \
         f"difference {(a - b) / 1e6:.2f} +- {error:.2f} MPa"
-    assert "nan" in verify_cases.scatter_difference([1.0], [1.0, 2.0])
+    assert "nan" in verify_statistics.scatter_difference([1.0], [1.0, 2.0])
 
 
 def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
@@ -314,7 +314,7 @@ def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
     depths = (0.08, 0.16)
     peaks = {0.08: [10.4e3, 12.4e3, 10.1e3], 0.16: [17.9e3, 18.3e3, 16.3e3]}
     work = {0.08: [0.149, 0.010, 1.08], 0.16: [0.033, 0.037, 0.049]}
-    verdict = verify_cases.bending_verdicts(depths, peaks, work, [0.033, 0.032, 0.53],
+    verdict = verify_bending.bending_verdicts(depths, peaks, work, [0.033, 0.032, 0.53],
                                             [True] * 5 + [False])
     checks = dict(verdict["checks"])
     assert verdict["force"] == [10.4e3, 17.9e3]  # medians, not means
@@ -328,12 +328,12 @@ def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
     assert checks[ratio] and "1.72" in ratio
     assert "the larger beam is the more brittle on 2 of 3 seeds (one-sided sign test p = 0.50)" \
         in verdict["summary"] and "these seeds do not resolve that ranking" in verdict["summary"]
-    resolved = verify_cases.bending_verdicts(depths, {d: v * 2 for d, v in peaks.items()},
+    resolved = verify_bending.bending_verdicts(depths, {d: v * 2 for d, v in peaks.items()},
                                              {0.08: [0.5] * 6, 0.16: [0.1] * 6}, [0.2] * 6,
                                              [True] * 12)
     assert "p = 0.02" in resolved["summary"] and "do not resolve" not in resolved["summary"]
     # one seed: the same checks on its own values, the labels without seed counts
-    single = verify_cases.bending_verdicts(depths, {d: v[1:2] for d, v in peaks.items()},
+    single = verify_bending.bending_verdicts(depths, {d: v[1:2] for d, v in peaks.items()},
                                            {d: v[1:2] for d, v in work.items()}, [0.032],
                                            [True, True])
     single_checks = dict(single["checks"])
@@ -358,11 +358,11 @@ def test_bending_case_runs_every_seed_in_its_own_folders(tmp_path, monkeypatch):
                 "stop_reason": "force_below_fraction_of_peak",
                 "work": 0.02 if stiff else 0.1 if small else 0.05}
 
-    monkeypatch.setattr(verify_cases, "run_scenario", fake_run)
-    monkeypatch.setattr(verify_cases, "energy_ductility", lambda r: r["work"])
-    monkeypatch.setattr(verify_cases, "_bending_row", lambda d, named, r: (named, True))
+    monkeypatch.setattr(verify_bending, "run_scenario", fake_run)
+    monkeypatch.setattr(verify_bending, "energy_ductility", lambda r: r["work"])
+    monkeypatch.setattr(verify_bending, "_bending_row", lambda d, named, r: (named, True))
     monkeypatch.setitem(verify_runs._SEEDS, "count", 2)
-    result = verify_cases.case_bending(tmp_path, quick=True)
+    result = verify_bending.case_bending(tmp_path, quick=True)
     assert ran == [("D80mm", 1, 1, "three-phase"), ("D160mm", 1, 1, "three-phase"),
                    ("D80mm_p0.6", 1, 1, "three-phase-5.5"),
                    ("D80mm_seed2", 2, 2, "three-phase"), ("D160mm_seed2", 2, 2, "three-phase"),
@@ -377,7 +377,7 @@ def test_bending_case_runs_every_seed_in_its_own_folders(tmp_path, monkeypatch):
 def test_sign_test_is_the_binomial_tail_of_fair_coins():
     """P(at least k of n heads) for a fair coin: all 7 of 7 is 1/128, 4 of 7 is half of
     the outcomes (35 + 21 + 7 + 1 of 128), none of n is certain."""
-    assert verify_cases.sign_test(7, 7) == pytest.approx(1 / 128)
-    assert verify_cases.sign_test(4, 7) == pytest.approx(64 / 128)
-    assert verify_cases.sign_test(0, 5) == pytest.approx(1.0)
-    assert verify_cases.sign_test(5, 5) < 0.05 < verify_cases.sign_test(4, 5)
+    assert verify_statistics.sign_test(7, 7) == pytest.approx(1 / 128)
+    assert verify_statistics.sign_test(4, 7) == pytest.approx(64 / 128)
+    assert verify_statistics.sign_test(0, 5) == pytest.approx(1.0)
+    assert verify_statistics.sign_test(5, 5) < 0.05 < verify_statistics.sign_test(4, 5)

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from mesolab.lattice import verify_cases, verify_runs
+from mesolab.lattice import verify_bending, verify_cases, verify_nooru_mohamed, verify_runs
 
 pytestmark = pytest.mark.validation
 
@@ -19,7 +19,7 @@ def test_nooru_mohamed_4c_crack_shape_depends_on_p(tmp_path):
     peak of a shear-only run at F_T = 0; 4c holds F_s,max; the thesis's 27.38 kN scaled
     by size was 0.1-0.2 of the model's capacity and gave cracks along the notch line
     for both p)."""
-    result = verify_cases.case_nooru_mohamed(tmp_path, quick=True)
+    result = verify_nooru_mohamed.case_nooru_mohamed(tmp_path, quick=True)
     for p in (0.6, 0.001):
         summary = json.loads((tmp_path / f"p{p}" / "summary.json").read_text())
         assert summary["control_phase"] == "hold"
@@ -38,7 +38,7 @@ def test_nonlocal_length_raises_strength_and_peak_strain(tmp_path):
 
 
 def test_bending_small_beam_cracks_from_the_notch(tmp_path):
-    summary = verify_runs.run_scenario(verify_cases.bending(0.04, 0.004), tmp_path / "beam")
+    summary = verify_runs.run_scenario(verify_bending.bending(0.04, 0.004), tmp_path / "beam")
     assert summary["peak_force"] > 0
     result_rows = summary["_curve"]
     assert result_rows.shape[1] == 4  # step, deflection, force, cmod

@@ -13,7 +13,9 @@ mesolab's stress is normalised so that a one-phase specimen's elastic slope equa
 the report), so its numbers are indicative; the full suite uses larger ones.
 
 This module holds the command line and the report; the cases are in
-``verify_cases`` (Sect. 5.1 in ``verify_calibration``, 5.2 in ``verify_two_phase``), the running and reading back of their scenarios in ``verify_runs``.
+``verify_cases`` (Sect. 5.1 in ``verify_calibration`` and ``verify_nooru_mohamed``, 5.2
+in ``verify_two_phase``, 5.7 in ``verify_bending``), the running and reading back of
+their scenarios in ``verify_runs``.
 """
 
 from __future__ import annotations

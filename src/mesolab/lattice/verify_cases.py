@@ -1,10 +1,13 @@
 """The Chapter 5 cases of ``mesolab verify`` (Sect. 5.3-5.8), each beside the thesis.
 
-Sect. 5.1 (the calibration of p) is in ``verify_calibration`` and Sect. 5.2 (aggregates
-without an interface) in ``verify_two_phase``; :data:`CASES` lists them all in order.
+Sect. 5.1 (the calibration of p) is in ``verify_calibration``, its Nooru-Mohamed path
+4c in ``verify_nooru_mohamed``, Sect. 5.2 (aggregates without an interface) in
+``verify_two_phase`` and Sect. 5.7 (three-point bending) in ``verify_bending``;
+:data:`CASES` lists them all in order.
 
 A case builds ordinary lattice scenarios (the builders :func:`concrete`,
-:func:`bending`, :func:`nooru_mohamed`), runs them through
+:func:`~mesolab.lattice.verify_bending.bending`,
+:func:`~mesolab.lattice.verify_nooru_mohamed.nooru_mohamed`), runs them through
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
@@ -19,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from mesolab.analysis.cracks import crack_spread
 from mesolab.analysis.curves import (
     bond_share,
     ductility,
@@ -27,7 +29,9 @@ from mesolab.analysis.curves import (
     nonlinearity,
     work_of_fracture,
 )
+from mesolab.lattice.verify_bending import case_bending
 from mesolab.lattice.verify_calibration import case_calibration
+from mesolab.lattice.verify_nooru_mohamed import case_nooru_mohamed
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import (
     difference,
@@ -35,7 +39,6 @@ from mesolab.lattice.verify_statistics import (
     quartiles,
     resolved,
     scatter_difference,
-    sign_test,
 )
 from mesolab.lattice.verify_two_phase import case_two_phase
 
@@ -47,8 +50,6 @@ THESIS_TENSILE_STRENGTH = (0.7, 1.7)
 #: 0.0002-0.0006", and the strains that round to it at that one significant figure
 THESIS_PEAK_STRAIN = (0.0002, 0.0006)
 PEAK_STRAIN_ROUNDED = (THESIS_PEAK_STRAIN[0] - 0.00005, THESIS_PEAK_STRAIN[1] + 0.00005)
-#: Sect. 5.7: peak forces of the D = 80 and 160 mm notched beams, 40 mm thick, N
-THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
 
 
 # -- scenario builders and the cases ---------------------------------------------------
@@ -432,296 +433,6 @@ def case_nonlocal(out: Path, quick: bool) -> dict:
             "rows": rows, "checks": checks,
             "plot": [(f"l_c {lc * 1e3:.1f} mm", r) for lc, r in zip(lengths, runs,
                                                                     strict=True)]}
-
-
-def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
-    return {
-        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
-        "phases": {"preset": "three-phase"},
-        "aggregates": {"grading": "fig5.17", "fraction": 0.4, "d_min": d_range[0],
-                       "d_max": d_range[1], "seed": seed},
-        # load-point (deflection) control, as the thesis's load-deflection curves. CMOD
-        # control (loading.control = "cmod") was tried for the brittleness: both quick
-        # beams snap back under it too (the crack runs at the peak, load point back by
-        # 30 % / 18 % of the deflection at peak at D = 80 / 160 mm) and the D = 80 mm
-        # run took 8x the steps; docs/verification.md
-        "loading": {"test": "three_point_bending", "depth": depth, "thickness": 0.04,
-                    "max_deflection": depth / 250, "stop_at_fraction_of_peak": 0.4},
-        "output": {"every": 200, "vtk_every": 0},
-    }
-
-
-def _bending_row(depth: float, named: str, r: dict) -> tuple[str, bool]:
-    """One beam's report row, and whether its first broken beams lie above the notch
-    (the first tenth of them, at least 3, within D/4 of mid-span)."""
-    curve = r["_curve"]
-    # the thesis's ductility (Sect. 5.1), on the force-deflection curve: the work of the
-    # load after the peak (to the run's stop) over the work before it
-    work = energy_ductility(r)
-    peak = int(np.argmax(curve[:, 2]))
-    after = np.flatnonzero(curve[peak:, 2] < 0.7 * curve[peak, 2])
-    drop = (curve[peak + after[0], 1] - curve[peak, 1]) / curve[peak, 1] if len(
-        after) else float("inf")
-    broken = np.loadtxt(Path(r["_out"]) / "broken.csv", delimiter=",", skiprows=1,
-                        ndmin=2)
-    first = broken[: max(3, len(broken) // 10)]
-    from_notch = bool(np.all(np.abs(first[:, 2] - r["scenario"]["specimen"]["size"][0] / 2)
-                             < 0.25 * depth))
-    span = 3 * depth  # bending(): the default span
-    nominal = 1.5 * r["peak_force"] * span / (0.04 * depth**2)
-    row = (f"D = {depth * 1e3:.0f} mm{named} ({r['control']} control): peak force "
-           f"{r['peak_force'] / 1e3:.2f} kN "
-           f"(sigma_N = 1.5 F S / (b D^2) = {nominal / 1e6:.1f} MPa) at "
-           f"deflection {r['deflection_at_peak'] * 1e3:.3f} mm, CMOD "
-           f"{r['cmod_at_peak'] * 1e3:.3f} mm; post/pre-peak work {work:.3f}; post-peak "
-           f"deflection to 70 % of peak / deflection at peak {drop:.3f}; "
-           + (f"snap-back: {r['snap_back']} (lowest post-peak deflection "
-              f"{r['min_post_peak_deflection'] * 1e3:.3f} mm); "
-              if r["control"] == "cmod" else "")
-           + f"stop: {r['stop_reason']} at deflection {curve[-1, 1] * 1e3:.3f} mm, "
-           f"{curve[-1, 2] / 1e3:.2f} kN; first broken beams at the notch: {from_notch}")
-    return row, from_notch
-
-
-def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
-                     stiff_work: list[float], from_notch: list[bool]) -> dict:
-    """The bending case's checks from its runs, over one seed or several.
-
-    Parameters
-    ----------
-    depths : (small, large) beam depths D, m.
-    peaks, work : per depth, each seed's peak force (N) and post- over pre-peak work of
-        the load (the thesis's ductility, Sect. 5.1), in seed order.
-    stiff_work : per seed, the small beam's work ratio with p = 0.6 in compression too
-        (Fig. 5.29 c).
-    from_notch : per beam run, whether its crack started above the notch.
-
-    Returns
-    -------
-    dict with ``checks`` (label, passed) judged on the seed medians, ``force`` (the
-    median peak force per depth, N) and ``summary`` (a report row with the medians and
-    how many seeds rank each pair the thesis's way).
-    """
-    small, large = depths
-    n = len(stiff_work)
-    force = [float(np.median(peaks[d])) for d in depths]
-    duct = {d: float(np.median(work[d])) for d in depths}
-    stiff = float(np.median(stiff_work))
-    # per seed: does this specimen rank the pair the thesis's way?
-    larger_brittle = sum(b < a for a, b in zip(work[small], work[large], strict=True))
-    same_p_brittle = sum(s < a for a, s in zip(work[small], stiff_work, strict=True))
-    ratio = force[1] / force[0]
-    thesis_ratio = THESIS_BENDING_FORCE[1] / THESIS_BENDING_FORCE[0]
-    over = "" if n == 1 else f"; medians over {n} seeds"
-    seeds_say = (lambda k: "") if n == 1 else (lambda k: f", {k} of {n} seeds")
-    checks = [("larger beam carries more force (Sect. 5.7" + over + ")", force[1] > force[0]),
-              ("nominal strength falls with size (Sect. 5.7" + over + ")",
-               force[1] / large < force[0] / small),
-              ("crack starts at the notch (Figs. 5.30, 5.32"
-               + ("" if n == 1 else f"; {sum(from_notch)} of {len(from_notch)} beams") + ")",
-               all(from_notch)),
-              # the thesis's 4 / 2.5 kN: a ratio, free of the stress scale
-              (f"peak force ratio D = 160 / 80 mm within 20 % of the thesis's "
-               f"{thesis_ratio:.1f} (Sect. 5.7; {ratio:.2f}{over})",
-               abs(ratio / thesis_ratio - 1.0) < 0.2),
-              # brittle = the inverse of the thesis's ductility (Sect. 5.1); the former
-              # measure here (post-peak deflection to 70 % of the peak over the
-              # deflection at peak) is 0.02-0.03 for both snapping beams, below what
-              # the record resolves, so it is shown but not judged
-              (f"the larger beam more brittle: a smaller post- over pre-peak work of the "
-               f"load (the thesis's ductility, Sect. 5.1, 5.7; {duct[large]:.3f} against "
-               f"{duct[small]:.3f}{over}{seeds_say(larger_brittle)})",
-               duct[large] < duct[small]),
-              (f"with p = 0.6 in compression too the small beam is more brittle: a smaller "
-               f"post- over pre-peak work of the load (Sect. 5.7, Fig. 5.29 a, c; "
-               f"{stiff:.3f} against {duct[small]:.3f}{over}{seeds_say(same_p_brittle)})",
-               stiff < duct[small])]
-    # the checks read the medians' order only; a sign test says whether the seeds
-    # resolve it (on the thesis's mesh a beam snaps on most seeds and arrests its crack
-    # on a few, docs/verification.md)
-    p_larger, p_same = sign_test(larger_brittle, n), sign_test(same_p_brittle, n)
-    summary = (f"medians over {n} seeds: peak force {force[0] / 1e3:.2f} / "
-               f"{force[1] / 1e3:.2f} kN at D = {small * 1e3:.0f} / {large * 1e3:.0f} mm "
-               f"(ratio {ratio:.2f}); post/pre-peak work {duct[small]:.3f} / "
-               f"{duct[large]:.3f}, {stiff:.3f} with p = 0.6 in compression; the larger "
-               f"beam is the more brittle on {larger_brittle} of {n} seeds (one-sided "
-               f"sign test p = {p_larger:.2f}), the p = 0.6 beam on {same_p_brittle} of "
-               f"{n} (p = {p_same:.2f})"
-               + ("; above 0.05 these seeds do not resolve that ranking (more: --seeds N)"
-                  if max(p_larger, p_same) > 0.05 else ""))
-    return {"checks": checks, "force": force, "summary": summary}
-
-
-def case_bending(out: Path, quick: bool) -> dict:
-    """Sect. 5.7: the notched beams of Fig. 3.13, D = 80 and 160 mm, and the 80 mm beam
-    again with p = 0.6 in compression too (Fig. 5.29 c).
-
-    One specimen per beam (seed 1) by default; ``--seeds N`` runs specimens 1..N and
-    judges the seed medians, with the number of seeds that rank each pair the thesis's
-    way. On the thesis's mesh (``--mesh grid``, g = 2 mm) the 80 mm beam arrests its
-    crack on some seeds and snaps on others, so one seed cannot rank the brittleness
-    (docs/verification.md).
-    """
-    cell = 0.004 if quick else 0.002
-    # D = 40 mm at g = 4 mm is 10 cells deep with a one-cell notch: no peak by D/250,
-    # sigma_N 4.5 f_t. Quick mode keeps the thesis's sizes on the coarser grid (2-3 min)
-    depths = (0.08, 0.16)
-    d_range = (0.004, 0.008) if quick else (0.002, 0.008)
-    seeds = seeds_for((1,))
-    rows = []
-    peaks = {d: [] for d in depths}
-    work = {d: [] for d in depths}  # post- over pre-peak work of the load, per seed
-    stiff_work, from_notch, plot = [], [], []
-    for seed in seeds:
-        # seed 1 keeps the folder names it had before --seeds (its runs are read back)
-        tag = "" if seed == 1 else f"_seed{seed}"
-        named = "" if len(seeds) == 1 else f", seed {seed}"
-        runs = [run_scenario(bending(d, cell, seed=seed, d_range=d_range),
-                             out / f"D{d * 1e3:.0f}mm{tag}") for d in depths]
-        for d, r in zip(depths, runs, strict=True):
-            row, notch = _bending_row(d, named, r)
-            rows.append(row)
-            peaks[d].append(r["peak_force"])
-            work[d].append(energy_ductility(r))
-            from_notch.append(notch)
-        # Fig. 5.29 c: the small beam again with p = 0.6 in compression too, i.e. Table
-        # 5.5's phases (Table 5.6 is Table 5.5 with p 0.2 in compression), the same
-        # specimen
-        same_p = bending(depths[0], cell, seed=seed, d_range=d_range)
-        same_p["phases"]["preset"] = "three-phase-5.5"
-        stiff = run_scenario(same_p, out / f"D{depths[0] * 1e3:.0f}mm{tag}_p0.6")
-        stiff_work.append(energy_ductility(stiff))
-        rows.append(f"D = {depths[0] * 1e3:.0f} mm{named} with p = 0.6 in compression too "
-                    f"(Table 5.5's phases, Fig. 5.29 c): peak force "
-                    f"{stiff['peak_force'] / 1e3:.2f} kN at deflection "
-                    f"{stiff['deflection_at_peak'] * 1e3:.3f} mm; post/pre-peak work "
-                    f"{stiff_work[-1]:.3f} against {work[depths[0]][-1]:.3f} with p = 0.2 "
-                    f"in compression; stop: {stiff['stop_reason']}")
-        if seed == seeds[0]:
-            plot = [(f"D = {d * 1e3:.0f} mm{named}", r) for d, r in zip(depths, runs,
-                                                                        strict=True)]
-            plot.append((f"D = {depths[0] * 1e3:.0f} mm{named}, p = 0.6 in compression",
-                         stiff))
-    verdict = bending_verdicts(depths, peaks, work, stiff_work, from_notch)
-    if len(seeds) > 1:
-        rows.append(verdict["summary"])
-    checks = verdict["checks"]
-    if not quick:
-        checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7"
-                       + ("; seed medians" if len(seeds) > 1 else "") + ")",
-                       all(abs(f - thesis) < 0.3 * thesis for f, thesis
-                           in zip(verdict["force"], THESIS_BENDING_FORCE, strict=True))))
-    return {"title": "Three-point bending (Sect. 5.7, Fig. 3.13)",
-            "thesis": "peak force about 2.5 kN (D = 80 mm) and 4 kN (D = 160 mm), 40 mm "
-                      "thick, the larger beam more brittle, crack from the notch; with the "
-                      "same p = 0.6 in tension and compression the small beam is more "
-                      "brittle (Fig. 5.29 a, c)",
-            "rows": rows, "checks": checks,
-            "plot_force": plot}
-
-
-#: Path 4c holds the shear at F_s,max, the largest shear force the specimen sustains
-#: without tension (Sect. 5.1: 27.38 kN = F_s,max for the 200 x 50 mm concrete prism).
-#: The model's own capacity is measured first: mesolab's strengths are 4-5x the
-#: thesis's (docs/lattice.md), so 27.38 kN x side / 0.2 m held only 0.11-0.21 of the
-#: model's first-failure shear (100 and 50 mm sides) and the cracks came out along the
-#: notch line for both p. 0.6 (chosen when the capacity run still stopped at its first
-#: broken beam and the top was held, not at F_T = 0; at 0.9 the then glued-bottom p =
-#: 0.001 prism failed at its bottom-left corner under the held shear). Since F_T = 0 and
-#: the capacity run goes to the shear peak, F_s,max is 0.97-1.18 (p = 0.6) and 0.87-0.89
-#: (p = 0.001) of the former first-failure value (100 mm, seeds 1-2); 0.6 is kept. At 0.9
-#: (100 mm, seeds 1-2) the p = 0.6 cracks incline by 40-56 deg, and the p = 0.001
-#: prism also cracks inclined, partly away from the tips: Fig. 5.11 a's horizontal
-#: crack needs the lower fraction.
-NM_4C_FRACTION = 0.6
-#: shear target of the capacity run: far above any capacity (the ramp never ends)
-NM_NO_TARGET = 1e12
-
-
-def nooru_mohamed(side, cell, p, eps_min, seed=1, shear_force=None):
-    """Scenario of the Nooru-Mohamed prism (one-phase material, Sect. 5.1).
-
-    ``shear_force`` (N) is the held shear of path 4c; ``None`` gives the capacity run:
-    the shear ramp (one increment per step, F_T = 0) goes on until the shear force has
-    stayed below 0.8 of its maximum over the runner's stop window (its
-    ``shear_failure_before_target``), and that maximum (``shear_force_max``) is F_s,max.
-    """
-    target = NM_NO_TARGET if shear_force is None else float(shear_force)
-    return {
-        "specimen": {"dimension": 2, "cell": cell, "seed": seed},
-        "material": {"p": p, "eps_min": eps_min},
-        "loading": {"test": "nooru_mohamed", "path": "4c", "depth": side,
-                    "notch_depth": 0.125 * side, "thickness": 0.05,
-                    "shear_force": target, "max_strain": 0.004,
-                    "stop_at_fraction_of_peak": 0.1},
-        "output": {"every": 20, "vtk_every": 0},
-    }
-
-
-def case_nooru_mohamed(out: Path, quick: bool) -> dict:
-    """Path 4c for p = 0.6 and 0.001 (eps_min = 0.002 for both, so that only p changes).
-
-    Each p first runs shear alone at F_T = 0 (``nooru_mohamed(..., shear_force=None)``)
-    to its peak, F_s,max; the 4c run then raises the shear to NM_4C_FRACTION of it at
-    F_T = 0, holds it and pulls under displacement control through the softening, to
-    0.1 of the tension peak. The crack shape is measured by :func:`crack_spread`:
-    inclination from the tips (checked: p = 0.6 more inclined than p = 0.001) and
-    curvature (``turn``, ``bend``: reported, not checked, as the thesis gives no number
-    and the measure scatters by +-10 deg between seeds at this size). One lattice (seed
-    1) by default; ``--seeds N`` runs lattices 1..N and compares the mean inclinations.
-    """
-    side, cell = (0.1, 0.0025) if quick else (0.2, 0.0025)
-    notch = 0.125 * side
-    seeds = seeds_for((1,))
-    rows, angles = [], {0.6: [], 0.001: []}
-    for seed in seeds:
-        # seed 1 keeps the folder names it had before --seeds (its runs are read back)
-        tag = "" if seed == 1 else f"_seed{seed}"
-        for p in (0.6, 0.001):
-            capacity = run_scenario(nooru_mohamed(side, cell, p, 0.002, seed=seed),
-                                    out / f"p{p}_shear{tag}")
-            f_s = capacity["shear_force_max"]
-            r = run_scenario(nooru_mohamed(side, cell, p, 0.002, seed=seed,
-                                           shear_force=NM_4C_FRACTION * f_s),
-                             out / f"p{p}{tag}")
-            m = crack_spread(Path(r["_out"]), side, notch, cell)
-            angles[p].append(m["angle"])
-            rows.append(_nooru_mohamed_row(p, seed, f_s, capacity, r, m))
-    if len(seeds) > 1:
-        rows += [f"p = {p}: mean inclination over lattices 1-{len(seeds)} "
-                 f"{np.mean(angles[p]):.0f} deg ({', '.join(f'{a:.0f}' for a in angles[p])})"
-                 for p in (0.6, 0.001)]
-    checks = [("p = 0.6 cracks incline more from the notch line than p = 0.001 (Fig. 5.11"
-               + (f"; means over {len(seeds)} lattices, "
-                  f"{difference(angles[0.6], angles[0.001], 1.0, 'deg', 0)}"
-                  if len(seeds) > 1 else "") + ")",
-               bool(np.mean(angles[0.6]) > np.mean(angles[0.001])))]
-    return {"title": "Nooru-Mohamed path 4c (Sect. 5.1, Fig. 5.11)",
-            "thesis": "curved cracks with p = 0.6 and eps_min = 0.002, horizontal cracks "
-                      "with p = 0.001 (there with eps_min = 0.0002; here 0.002 for both); "
-                      "4c: shear raised at F_T = 0 to F_s,max (27.38 kN for the 200 x 50 "
-                      "mm prism), held while tension is applied under displacement "
-                      "control; curvature reported, not checked",
-            "rows": rows, "checks": checks}
-
-
-def _nooru_mohamed_row(p: float, seed: int, f_s: float, capacity: dict, r: dict,
-                       m: dict) -> str:
-    """One 4c run's report row: the held shear, the tension peak and its cracks."""
-    return (f"p = {p}{'' if seed == 1 else f', lattice {seed}'}: shear alone (F_T = 0) "
-            f"peaks at F_s,max = {f_s / 1e3:.1f} kN "
-                    f"({capacity['stop_reason']}); 4c holds "
-            f"{r['shear_force_held_mean'] / 1e3:.1f} kN up to the tension peak "
-            f"(target {r['shear_force_target'] / 1e3:.1f} kN, {r['control_phase']}; "
-            f"F_T while shearing {r['shear_phase_tension_force_mean'] / 1e3:.2f} kN), "
-            f"peak tension {r['peak_force'] / 1e3:.1f} kN; macro-cracks "
-            f"{m['macro']} of {m['broken']} broken beams, inclination from the "
-            f"tips (shear sense) left {m['angle_left']:.0f} deg, right "
-            f"{m['angle_right']:.0f} deg, both {m['angle']:.0f} deg, RMS offset "
-            f"{m['offset']:.3f} side (all broken beams: {m['rms_all']:.3f}); "
-            f"curvature (far - near half) left {m['turn_left']:.0f} deg, right "
-            f"{m['turn_right']:.0f} deg (quadratic: {m['bend_left']:.0f}, "
-            f"{m['bend_right']:.0f}); stop: {r['stop_reason']}")
 
 
 def case_compression(out: Path, quick: bool) -> dict:
