@@ -47,3 +47,19 @@ def test_plot_writes_png(tmp_path):
     path = plot_size_effect(sizes, strength, fit_size_effect(sizes, strength),
                             tmp_path / "size.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_transitional_size_through_two_points_recovers_eq_3_6():
+    from mesolab.analysis.size_effect import transitional_size
+
+    d0 = 0.137
+    sizes = (0.08, 0.16)
+    strengths = tuple(float(v) for v in size_effect_law(np.array(sizes), 5e6, d0))
+    assert transitional_size(sizes, strengths) == pytest.approx(d0, rel=1e-12)
+    # no size effect: the strength limit (D0 infinite, every D / D0 = 0)
+    assert transitional_size(sizes, (5e6, 5e6)) == float("inf")
+    # LEFM's slope (sigma_N ~ D^-1/2) or steeper: D0 = 0
+    assert transitional_size(sizes, (5e6, 5e6 / np.sqrt(2.0))) == pytest.approx(0.0, abs=1e-15)
+    assert transitional_size(sizes, (5e6, 2e6)) == 0.0
+    with pytest.raises(InputError, match="sizes must increase"):
+        transitional_size((0.16, 0.08), strengths)

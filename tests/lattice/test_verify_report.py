@@ -328,6 +328,13 @@ def test_bending_verdicts_judge_the_seed_medians_and_count_the_seeds():
     assert checks[ratio] and "1.72" in ratio
     assert "the larger beam is the more brittle on 2 of 3 seeds (one-sided sign test p = 0.50)" \
         in verdict["summary"] and "these seeds do not resolve that ranking" in verdict["summary"]
+    # Eq. 3.6 through the medians: q = (130 / 111.875 kPa m)^2 = 1.350, D0 = (0.16 - q 0.08)
+    # / (q - 1) = 148 mm
+    assert "D0 = 148 mm, Bazant's brittleness number D / D0 = 0.54 / 1.08" \
+        in verdict["brittleness_number"]
+    flat = verify_bending.bending_verdicts(depths, {0.08: [10e3], 0.16: [20e3]},
+                                           {0.08: [0.1], 0.16: [0.1]}, [0.1], [True] * 2)
+    assert "infinite (no size effect in sigma_N)" in flat["brittleness_number"]
     resolved = verify_bending.bending_verdicts(depths, {d: v * 2 for d, v in peaks.items()},
                                              {0.08: [0.5] * 6, 0.16: [0.1] * 6}, [0.2] * 6,
                                              [True] * 12)
@@ -367,11 +374,13 @@ def test_bending_case_runs_every_seed_in_its_own_folders(tmp_path, monkeypatch):
                    ("D80mm_p0.6", 1, 1, "three-phase-5.5"),
                    ("D80mm_seed2", 2, 2, "three-phase"), ("D160mm_seed2", 2, 2, "three-phase"),
                    ("D80mm_seed2_p0.6", 2, 2, "three-phase-5.5")]
-    assert result["rows"][-1].startswith("medians over 2 seeds")
+    assert result["rows"][-2].startswith("medians over 2 seeds")
+    # the thesis's 2.5 / 4 kN: sigma_N falls by 1.25, so D0 = 62 mm through Eq. 3.6
+    assert "D0 = 62 mm, Bazant's brittleness number D / D0 = 1.29 / 2.57" in result["rows"][-1]
     assert [label for label, _ in result["plot_force"]] == [
         "D = 80 mm, seed 1", "D = 160 mm, seed 1", "D = 80 mm, seed 1, p = 0.6 in compression"]
     assert len(result["checks"]) == 6 and all(ok for _, ok in result["checks"])
-    assert "on 2 of 2 seeds" in result["rows"][-1]
+    assert "on 2 of 2 seeds" in result["rows"][-2]
 
 
 def test_sign_test_is_the_binomial_tail_of_fair_coins():

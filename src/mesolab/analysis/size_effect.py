@@ -127,6 +127,42 @@ def fit_size_effect(size: Sequence[float], strength: Sequence[float],
                          float(np.sqrt(np.mean(residual**2))))
 
 
+def transitional_size(sizes: tuple[float, float], strengths: tuple[float, float]) -> float:
+    """D0 of Eq. 3.6 through two specimens of similar shape (two points fix it exactly).
+
+    With q = (sigma_1 / sigma_2)^2, Eq. 3.6 gives q (1 + D1 / D0) = 1 + D2 / D0, so
+    D0 = (D2 - q D1) / (q - 1). D / D0 is Bazant's brittleness number (Bazant and Planas
+    1998, Ch. 1): near 0 a structure fails by its strength (ductile, no size effect), far
+    above 1 by linear elastic fracture mechanics (brittle).
+
+    Parameters
+    ----------
+    sizes : (D1, D2), m, D1 < D2.
+    strengths : their nominal strengths sigma_N, Pa (or any common unit).
+
+    Returns
+    -------
+    float
+        D0, m: ``inf`` when sigma_N does not fall with size (the strength limit), ``0``
+        when it falls as fast as LEFM's D^-1/2 or faster.
+
+    Raises
+    ------
+    InputError
+        Sizes not increasing, or values not finite and > 0.
+    """
+    (small, large), (first, second) = sizes, strengths
+    if not all(np.isfinite(v) and v > 0 for v in (small, large, first, second)):
+        raise InputError(f"sizes and strengths must be finite and > 0 (got {sizes}, "
+                         f"{strengths})")
+    if not large > small:
+        raise InputError(f"sizes must increase (got {sizes})")
+    q = (first / second) ** 2
+    if q <= 1.0:
+        return float("inf")
+    return max((large - q * small) / (q - 1.0), 0.0)
+
+
 def plot_size_effect(size: Sequence[float], strength: Sequence[float], fit: SizeEffectFit,
                      path: str | Path, title: str = "Size effect (Eq. 3.6)") -> Path:
     """Write log sigma_N against log D with the fitted law (cf. Fig. 3.19) to ``path``.

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.analysis.curves import energy_ductility
+from mesolab.analysis.size_effect import transitional_size
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import sign_test
 
@@ -85,8 +86,9 @@ def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
     Returns
     -------
     dict with ``checks`` (label, passed) judged on the seed medians, ``force`` (the
-    median peak force per depth, N) and ``summary`` (a report row with the medians and
-    how many seeds rank each pair the thesis's way).
+    median peak force per depth, N), ``summary`` (a report row with the medians and
+    how many seeds rank each pair the thesis's way) and ``brittleness_number`` (a row
+    with D0 of Eq. 3.6 through the two beams and D / D0 for each).
     """
     small, large = depths
     n = len(stiff_work)
@@ -135,7 +137,20 @@ def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
                f"{n} (p = {p_same:.2f})"
                + ("; above 0.05 these seeds do not resolve that ranking (more: --seeds N)"
                   if max(p_larger, p_same) > 0.05 else ""))
-    return {"checks": checks, "force": force, "summary": summary}
+    # Bazant's brittleness number D / D0 (Eq. 3.6 through the two beams): the size-effect
+    # law's own measure of how brittle a structure is. It rises with D whenever sigma_N
+    # falls with size, so it is reported, not judged: the thesis read brittleness from
+    # the curves' post-peak branch (the check above)
+    d0 = transitional_size(depths, (force[0] / small, force[1] / large))
+    brittleness = (f"Eq. 3.6 through the two beams{' (medians)' if n > 1 else ''}: D0 = "
+                   + (f"{d0 * 1e3:.0f} mm, Bazant's brittleness number D / D0 = "
+                      f"{small / d0:.2f} / {large / d0:.2f}" if 0 < d0 < np.inf else
+                      "infinite (no size effect in sigma_N)" if d0 == np.inf else
+                      "0 (sigma_N falls as fast as LEFM's D^-1/2 or faster)")
+                   + "; this measure ranks the larger beam the more brittle whenever "
+                   "sigma_N falls with size, so it is shown, not checked")
+    return {"checks": checks, "force": force, "summary": summary,
+            "brittleness_number": brittleness}
 
 
 def case_bending(out: Path, quick: bool) -> dict:
@@ -191,6 +206,7 @@ def case_bending(out: Path, quick: bool) -> dict:
     verdict = bending_verdicts(depths, peaks, work, stiff_work, from_notch)
     if len(seeds) > 1:
         rows.append(verdict["summary"])
+    rows.append(verdict["brittleness_number"])
     checks = verdict["checks"]
     if not quick:
         checks.append(("peak forces within 30 % of 2.5 kN / 4 kN (Sect. 5.7"
