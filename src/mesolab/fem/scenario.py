@@ -26,6 +26,11 @@ from mesolab.config import Strict, validate
 from mesolab.errors import InputError
 from mesolab.memory import too_large
 
+#: Bytes a running mesh takes per linear tetrahedron: 167 of state and 96 of force
+#: scratch (4 nodes x 3 components x 8 bytes), as ``benchmarks/bench_fem.py`` measures
+#: them on its 100 800-element beam
+LEAST_BYTES_PER_TETRAHEDRON = 167.0 + 4 * 3 * 8.0
+
 TABLES = ("mesh", "material", "test", "run")
 BOX_KEYS = ("length", "width", "height", "divisions")
 
@@ -62,9 +67,9 @@ class MeshTable(Strict):
         if value is not None and (len(value) != 3 or min(value) < 1 or max(value) > 2000):
             raise ValueError("must be 3 integers in 1..2000")
         if value is not None:
-            # five tetrahedra a box at the least (scheme "five"; "six" has six), 263
-            # bytes each (README: the 100 800-element benchmark, bench_fem.py)
-            reason = too_large(5 * math.prod(value), 263.0, "tetrahedra")
+            # five tetrahedra a box at the least (scheme "five"; "six" has six)
+            reason = too_large(5 * math.prod(value), LEAST_BYTES_PER_TETRAHEDRON,
+                               "tetrahedra")
             if reason:
                 raise ValueError(f"would make {reason}")
         return value

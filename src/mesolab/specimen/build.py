@@ -28,7 +28,7 @@ DELAUNAY_MAX_LENGTH = 3.0
 #: 2026-12-14). A specimen whose nodes need more than the machine's memory even at
 #: these figures is refused before anything is built; a low bound, so that no run
 #: that could fit is refused.
-LEAST_BYTES_PER_NODE = {2: 390.0, 3: 9_000.0}
+LEAST_BYTES_PER_NODE = {2: 3.0 * 131.0, 3: 10.8 * 831.0}
 
 
 class Notch(Strict):
