@@ -19,6 +19,13 @@ from mesolab.lattice.verify_statistics import sign_test
 
 #: Sect. 5.7: peak forces of the D = 80 and 160 mm notched beams, 40 mm thick, N
 THESIS_BENDING_FORCE = (2.5e3, 4.0e3)
+#: Sect. 5.7: the beams' thickness b (the 2D lattice's out-of-plane depth), m
+BEAM_THICKNESS = 0.04
+
+
+def nominal_strength(force: float, depth: float) -> float:
+    """sigma_N = 1.5 F S / (b D^2) of a :func:`bending` beam (span S = 3 D), Pa."""
+    return 1.5 * force * (3 * depth) / (BEAM_THICKNESS * depth**2)
 
 
 def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
@@ -32,7 +39,7 @@ def bending(depth, cell, seed=1, d_range=(0.004, 0.008)):
         # beams snap back under it too (the crack runs at the peak, load point back by
         # 30 % / 18 % of the deflection at peak at D = 80 / 160 mm) and the D = 80 mm
         # run took 8x the steps; docs/verification.md
-        "loading": {"test": "three_point_bending", "depth": depth, "thickness": 0.04,
+        "loading": {"test": "three_point_bending", "depth": depth, "thickness": BEAM_THICKNESS,
                     "max_deflection": depth / 250, "stop_at_fraction_of_peak": 0.4},
         "output": {"every": 200, "vtk_every": 0},
     }
@@ -54,8 +61,7 @@ def _bending_row(depth: float, named: str, r: dict) -> tuple[str, bool]:
     first = broken[: max(3, len(broken) // 10)]
     from_notch = bool(np.all(np.abs(first[:, 2] - r["scenario"]["specimen"]["size"][0] / 2)
                              < 0.25 * depth))
-    span = 3 * depth  # bending(): the default span
-    nominal = 1.5 * r["peak_force"] * span / (0.04 * depth**2)
+    nominal = nominal_strength(r["peak_force"], depth)
     row = (f"D = {depth * 1e3:.0f} mm{named} ({r['control']} control): peak force "
            f"{r['peak_force'] / 1e3:.2f} kN "
            f"(sigma_N = 1.5 F S / (b D^2) = {nominal / 1e6:.1f} MPa) at "
@@ -104,7 +110,7 @@ def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
     seeds_say = (lambda k: "") if n == 1 else (lambda k: f", {k} of {n} seeds")
     checks = [("larger beam carries more force (Sect. 5.7" + over + ")", force[1] > force[0]),
               ("nominal strength falls with size (Sect. 5.7" + over + ")",
-               force[1] / large < force[0] / small),
+               nominal_strength(force[1], large) < nominal_strength(force[0], small)),
               ("crack starts at the notch (Figs. 5.30, 5.32"
                + ("" if n == 1 else f"; {sum(from_notch)} of {len(from_notch)} beams") + ")",
                all(from_notch)),
@@ -141,14 +147,18 @@ def bending_verdicts(depths: tuple[float, float], peaks: dict, work: dict,
     # law's own measure of how brittle a structure is. It rises with D whenever sigma_N
     # falls with size, so it is reported, not judged: the thesis read brittleness from
     # the curves' post-peak branch (the check above)
-    d0 = transitional_size(depths, (force[0] / small, force[1] / large))
+    d0 = transitional_size(depths, (nominal_strength(force[0], small),
+                                    nominal_strength(force[1], large)))
+    if d0 == np.inf:
+        d0_says = "infinite (no size effect in sigma_N)"
+    elif d0 == 0.0:
+        d0_says = "0 (sigma_N falls as fast as LEFM's D^-1/2 or faster)"
+    else:
+        d0_says = (f"{d0 * 1e3:.0f} mm, Bazant's brittleness number D / D0 = "
+                   f"{small / d0:.2f} / {large / d0:.2f}")
     brittleness = (f"Eq. 3.6 through the two beams{' (medians)' if n > 1 else ''}: D0 = "
-                   + (f"{d0 * 1e3:.0f} mm, Bazant's brittleness number D / D0 = "
-                      f"{small / d0:.2f} / {large / d0:.2f}" if 0 < d0 < np.inf else
-                      "infinite (no size effect in sigma_N)" if d0 == np.inf else
-                      "0 (sigma_N falls as fast as LEFM's D^-1/2 or faster)")
-                   + "; this measure ranks the larger beam the more brittle whenever "
-                   "sigma_N falls with size, so it is shown, not checked")
+                   f"{d0_says}; this measure ranks the larger beam the more brittle "
+                   f"whenever sigma_N falls with size, so it is shown, not checked")
     return {"checks": checks, "force": force, "summary": summary,
             "brittleness_number": brittleness}
 
