@@ -9,6 +9,7 @@ fail at load time with one line that names the key, what was expected and what w
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -85,6 +86,29 @@ def _describe(error: dict[str, Any], prefix: str) -> str:
         # a check across a table's keys names its own values: the whole table adds nothing
         return f"{key}: {message}"
     return f"{key}: {message} (got {got!r})"
+
+
+def check_tables(data: Any, known: Sequence[str], required: Sequence[str] = ()) -> None:
+    """Check a parsed scenario's top-level tables; raise a one-line :class:`InputError`.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed scenario file.
+    known : sequence of str
+        Every table the scenario may hold, in the order the message lists them.
+    required : sequence of str
+        The tables it must hold.
+    """
+    if not isinstance(data, dict):
+        raise InputError(f"scenario must be a table (got {data!r})")
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise InputError(f"{unknown[0]} is not a known table (expected one of "
+                         f"{', '.join(known)})")
+    for table in required:
+        if table not in data:
+            raise InputError(f"[{table}] table is required but missing")
 
 
 def validate(model: type[Model], data: Any, prefix: str = "") -> Model:

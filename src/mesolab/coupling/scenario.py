@@ -25,7 +25,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, field_validator
 
-from mesolab.config import Strict, validate
+from mesolab.config import Strict, check_tables, validate
 from mesolab.errors import InputError
 from mesolab.fem.scenario import check_mesh_source
 
@@ -163,14 +163,7 @@ class Scenario(Strict):
 
 def load(data: dict) -> Scenario:
     """Validate a parsed scenario table by table; one-line :class:`InputError` if bad."""
-    if not isinstance(data, dict):
-        raise InputError(f"scenario must be a table (got {data!r})")
-    unknown = sorted(set(data) - set(TABLES))
-    if unknown:
-        raise InputError(f"{unknown[0]} is not a known table (expected {', '.join(TABLES)})")
-    for table in ("solid", "contact", "test"):
-        if table not in data:
-            raise InputError(f"[{table}] table is required but missing")
+    check_tables(data, TABLES, required=("solid", "contact", "test"))
     test = data["test"]
     kind = test.get("type") if isinstance(test, dict) else None
     if kind not in TEST_TABLES:

@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from mesolab.config import Strict, validate
+from mesolab.config import Strict, check_tables, validate
 from mesolab.errors import InputError
 
 TABLES = ("packing", "material", "test", "run")
@@ -211,14 +211,7 @@ class Scenario(Strict):
 
 def load(data: dict) -> Scenario:
     """Validate a parsed scenario table by table; one-line :class:`InputError` if bad."""
-    if not isinstance(data, dict):
-        raise InputError(f"scenario must be a table (got {data!r})")
-    unknown = sorted(set(data) - set(TABLES))
-    if unknown:
-        raise InputError(f"{unknown[0]} is not a known table (expected {', '.join(TABLES)})")
-    for table in ("packing", "material", "test"):
-        if table not in data:
-            raise InputError(f"[{table}] table is required but missing")
+    check_tables(data, TABLES, required=("packing", "material", "test"))
     packing = validate(PackingTable, data["packing"], prefix="packing")
     material = validate(MaterialTable, data["material"], prefix="material")
     test = validate(LoadingTable, data["test"], prefix="test")

@@ -10,7 +10,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field
 
-from mesolab.config import Strict, read_toml, validate
+from mesolab.config import Strict, check_tables, read_toml, validate
 from mesolab.errors import InputError
 from mesolab.lattice.material import PHASE_NAMES, Material
 from mesolab.specimen.aggregates import AggregatesConfig
@@ -184,11 +184,7 @@ def check_control(loading: LoadingConfig) -> None:
 
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
-    known = set(TABLES) | {"phases", "aggregates", "nonlocal"}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise InputError(f"{unknown[0]} is not a known table (expected one of "
-                         f"{', '.join(sorted(known))})")
+    check_tables(data, sorted(set(TABLES) | {"phases", "aggregates", "nonlocal"}))
     tables = {name: validate(model, data.get(name, {}), prefix=name)
               for name, model in TABLES.items()}
     if "phases" in data:

@@ -11,7 +11,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from mesolab.config import Strict, validate
+from mesolab.config import Strict, check_tables, validate
 from mesolab.errors import InputError
 from mesolab.silo.geometry import PRESETS
 
@@ -164,14 +164,8 @@ class Scenario(Strict):
 
 def load(data: dict) -> Scenario:
     """Validate a parsed scenario table by table; one-line :class:`InputError` if bad."""
-    if not isinstance(data, dict):
-        raise InputError(f"scenario must be a table (got {data!r})")
-    unknown = sorted(set(data) - {"silo", "automaton", "run"})
-    if unknown:
-        raise InputError(f"{unknown[0]} is not a known table (expected silo, automaton, run)")
-    for table in ("silo", "automaton", "run"):
-        if table not in data:
-            raise InputError(f"[{table}] table is required but missing")
+    tables = ("silo", "automaton", "run")
+    check_tables(data, tables, required=tables)
     silo = validate(SiloTable, data["silo"], prefix="silo")
     automaton = validate(AutomatonTable, data["automaton"], prefix="automaton")
     run = validate(RunTable, data["run"], prefix="run")
