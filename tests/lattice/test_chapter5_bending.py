@@ -48,6 +48,23 @@ def test_geometry_follows_the_loading_keys():
     assert notch.x == pytest.approx(0.07) and notch.y == 0.0
 
 
+def test_3d_boxes_follow_the_loading_keys_without_a_size():
+    """A 3D bending beam or Nooru-Mohamed prism needs no [specimen] size (it once failed
+    on the 2D default box the user never gave)."""
+    beam = json.loads(json.dumps(BEAM))
+    beam["specimen"]["dimension"] = 3
+    assert parse_scenario(beam).specimen.size == pytest.approx([0.14, 0.04, 0.04])
+    prism = {"specimen": {"dimension": 3, "cell": 0.01},
+             "loading": {"test": "nooru_mohamed", "path": "4c", "depth": 0.1,
+                         "thickness": 0.025, "shear_force": 1000.0}}
+    specimen = parse_scenario(prism).specimen
+    assert specimen.size == pytest.approx([0.1, 0.1, 0.025])
+    assert [notch.x for notch in specimen.notches] == [0.0, 0.1]
+    # other tests default to a 10 cm cube in 3D, a 10 cm square in 2D
+    assert parse_scenario({"specimen": {"dimension": 3, "cell": 0.01}}).specimen.size == [0.1] * 3
+    assert parse_scenario({"specimen": {"cell": 0.01}}).specimen.size == [0.1] * 2
+
+
 def test_inconsistent_size_and_misplaced_keys_are_refused():
     bad = json.loads(json.dumps(BEAM))
     bad["specimen"]["size"] = [0.1, 0.1]

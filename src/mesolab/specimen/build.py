@@ -58,11 +58,15 @@ class Rotation(Strict):
     angle: float = 0.0  # degrees
 
 
+DEFAULT_SIDE = 0.1  # m: the default specimen is a 10 cm square (2D) or cube (3D)
+
+
 class SpecimenConfig(Strict):
     """The ``[specimen]`` table: geometry and mesh of the lattice (Table 4.5)."""
 
     dimension: Literal[2, 3] = 2
-    size: list[float] = Field(default_factory=lambda: [0.1, 0.1], min_length=2, max_length=3)
+    # m; left out: DEFAULT_SIDE on each of `dimension` sides (filled in by _consistent)
+    size: list[float] | None = Field(None, min_length=2, max_length=3)
     cell: float = Field(0.001, gt=0)
     irregularity: float = Field(0.6, ge=0, le=2)
     mesh: Literal["delaunay", "grid"] = "delaunay"
@@ -75,6 +79,12 @@ class SpecimenConfig(Strict):
 
     @model_validator(mode="after")
     def _consistent(self) -> SpecimenConfig:
+        if self.size is None:
+            # the default box follows the dimension: a fixed [0.1, 0.1] made every 3D
+            # scenario without a size fail on a size the user never gave. Set past
+            # validation so that the size stays out of model_fields_set: bending and
+            # Nooru-Mohamed derive it and check only one the user gave.
+            object.__setattr__(self, "size", [DEFAULT_SIDE] * self.dimension)
         if len(self.size) != self.dimension:
             raise ValueError(f"size must have {self.dimension} entries for dimension "
                              f"{self.dimension} (got {self.size})")
