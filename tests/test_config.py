@@ -22,3 +22,11 @@ def test_known_and_present_tables_pass():
     check_tables({"mesh": {}, "material": {}}, ("mesh", "material", "run"),
                  required=("mesh", "material"))
     check_tables({}, ("mesh",))
+
+
+def test_a_file_for_another_command_is_named_as_such():
+    with pytest.raises(InputError) as error:
+        check_tables({"automaton": {}, "silo": {}}, ("specimen", "loading"))
+    assert str(error.value) == ("automaton is not a known table (expected one of specimen, "
+                                "loading); [automaton] is a table of `mesolab silo` "
+                                "scenarios")

@@ -88,6 +88,13 @@ def _describe(error: dict[str, Any], prefix: str) -> str:
     return f"{key}: {message} (got {got!r})"
 
 
+# tables only one command's scenarios hold, to name the command a misdirected file is for
+COMMAND_OF_TABLE = {"specimen": "run", "loading": "run", "phases": "run",
+                    "aggregates": "run", "nonlocal": "run", "output": "run",
+                    "silo": "silo", "automaton": "silo", "mesh": "fem",
+                    "solid": "couple", "contact": "couple", "spheres": "couple"}
+
+
 def check_tables(data: Any, known: Sequence[str], required: Sequence[str] = ()) -> None:
     """Check a parsed scenario's top-level tables; raise a one-line :class:`InputError`.
 
@@ -104,8 +111,12 @@ def check_tables(data: Any, known: Sequence[str], required: Sequence[str] = ()) 
         raise InputError(f"scenario must be a table (got {data!r})")
     unknown = sorted(set(data) - set(known))
     if unknown:
+        owners = [(table, COMMAND_OF_TABLE[table]) for table in unknown
+                  if table in COMMAND_OF_TABLE]
+        hint = (f"; [{owners[0][0]}] is a table of `mesolab {owners[0][1]}` scenarios"
+                if owners else "")
         raise InputError(f"{unknown[0]} is not a known table (expected one of "
-                         f"{', '.join(known)})")
+                         f"{', '.join(known)}){hint}")
     for table in required:
         if table not in data:
             raise InputError(f"[{table}] table is required but missing")
