@@ -101,3 +101,13 @@ def test_bad_diameter_inputs(kwargs):
                  "rng": np.random.default_rng(0)} | kwargs
     with pytest.raises(InputError):
         aggregate_diameters(**arguments)
+
+
+def test_d_min_at_the_curves_top_names_the_top_not_the_capped_d_max():
+    """A d_max above fig5.17's 8 mm top is capped to it; d_min = 8 mm then leaves no
+    aggregate, and the message must not report the user's 16 mm as 8 mm."""
+    with pytest.raises(InputError) as error:
+        aggregate_diameters("fig5.17", (0.1, 0.1), 0.4, np.random.default_rng(0),
+                            d_min=0.008, d_max=0.016)
+    assert str(error.value) == ("d_min must be < the grading's top size 0.008 m, which "
+                                "caps d_max = 0.016 m (got 0.008)")

@@ -276,6 +276,10 @@ def aggregate_diameters(grading: str | Sequence[Sequence[float]] | Grading,
     curve = grading if isinstance(grading, Grading) else make_grading(grading, d_max)
     top = curve.d_max if d_max is None else min(float(d_max), curve.d_max)
     if top <= d_min:
+        if d_max is not None and d_max > curve.d_max:
+            # d_max above the curve's top is cut to it: name the top, not the cut value
+            raise InputError(f"d_min must be < the grading's top size {curve.d_max} m, "
+                             f"which caps d_max = {d_max} m (got {d_min})")
         raise InputError(f"d_max must be > d_min = {d_min} m (got {top})")
     if top > min(size):
         raise InputError(f"d_max must not exceed the smallest specimen side {min(size)} m "
