@@ -95,6 +95,19 @@ def test_curve_has_deflection_and_force_and_a_peak(bent):
     assert np.ptp(slope[len(slope) // 2:]) < 0.2 * slope[-1]
 
 
+def test_summary_stress_is_the_nominal_strength_and_the_last_line_the_force(bent):
+    """sigma_N = 1.5 F S / (b D^2) at the peak force (a bent section's mean stress,
+    the tension tests' gauge, is near zero and gave a negative modulus)."""
+    from mesolab.lattice.cli import peak_words
+
+    runner, summary, out = bent
+    depth, span, thickness = 0.04, 0.12, 0.04
+    assert summary["peak_stress"] == pytest.approx(
+        1.5 * summary["peak_force"] * span / (thickness * depth**2))
+    assert np.isnan(summary["young_modulus"]) and np.isnan(summary["strain_at_peak"])
+    assert peak_words(summary).startswith(f"peak force {summary['peak_force'] / 1e3:.4g} kN")
+
+
 def test_crack_starts_at_the_notch(bent):
     runner, summary, out = bent
     data = np.loadtxt(out / "broken.csv", delimiter=",", skiprows=1, ndmin=2)

@@ -91,6 +91,22 @@ def _history(rows_up=60, peak=100.0):
     return list(np.linspace(0.0, peak, rows_up))
 
 
+def test_summary_stress_is_the_nominal_tension_stress(controlled):
+    """F_T / (side x thickness) at the tension peak, strain the tension displacement over
+    the side: a section stress calibrated on the shear phase (where no tension face
+    moves) came out with a negative modulus and lambda, and was reported uncalibrated.
+    The elastic prism's apparent modulus is then near E (two 1/8-deep, 5 mm notches
+    soften it; measured 0.90 E)."""
+    run, summary, rows = controlled
+    side = thickness = 0.05
+    assert summary["peak_stress"] == pytest.approx(summary["peak_force"] / (side * thickness))
+    assert summary["strain_at_peak"] == pytest.approx(
+        summary["tension_displacement_at_peak"] / side)
+    young = run.materials[0].young
+    assert 0.7 * young < summary["peak_stress"] / summary["strain_at_peak"] < 1.0 * young
+    assert np.isnan(summary["young_modulus"]) and np.isnan(summary["stress_scale_lambda"])
+
+
 def test_a_swing_after_the_peak_does_not_stop_but_a_true_drop_does():
     window, fraction = 10, 0.1
     rng = np.random.default_rng(1)

@@ -33,6 +33,20 @@ def demo_scenario_path() -> Path:
     return Path(str(resources.files("mesolab") / "data" / "demo.toml"))
 
 
+def peak_words(summary: dict) -> str:
+    """The run's peak for its last line: the stress, or the force of a force test."""
+    if summary["test"] == "three_point_bending":
+        return (f"peak force {summary['peak_force'] / 1e3:.4g} kN at deflection "
+                f"{summary['deflection_at_peak'] * 1e3:.3g} mm (sigma_N "
+                f"{summary['peak_stress'] / 1e6:.3f} MPa)")
+    if summary["test"] == "nooru_mohamed":
+        return (f"peak tension {summary['peak_force'] / 1e3:.4g} kN at "
+                f"{summary['tension_displacement_at_peak'] * 1e3:.3g} mm under shear "
+                f"{summary['shear_force_held_mean'] / 1e3:.4g} kN")
+    return (f"peak stress {summary['peak_stress'] / 1e6:.3f} MPa at strain "
+            f"{summary['strain_at_peak']:.3g}")
+
+
 def _execute(scenario, out: Path, args) -> int:
     from mesolab.lattice.runner import LatticeRun, prepare_output
     from mesolab.lattice.setup_from_scenario import materials_and_phases
@@ -49,9 +63,8 @@ def _execute(scenario, out: Path, args) -> int:
     summary = run.run(resume=args.resume)
     if not args.quiet:
         print(f"mesolab: stopped ({summary['stop_reason']}) after {summary['steps']} steps "
-              f"in {summary['wall_time_s']:.1f} s; peak stress "
-              f"{summary['peak_stress'] / 1e6:.3f} MPa at strain "
-              f"{summary['strain_at_peak']:.3g}, {summary['broken_beams']} beams removed")
+              f"in {summary['wall_time_s']:.1f} s; {peak_words(summary)}, "
+              f"{summary['broken_beams']} beams removed")
         print(f"mesolab: pictures: {out / 'curve.png'} and {out / 'cracks.png'}; "
               f"ParaView: {out}/lattice_*.vtu; numbers: {out / 'summary.json'}")
     return 0

@@ -305,6 +305,39 @@ class ForceTests:
             return "no_beams_left"
         return None
 
+    def nominal_stress_summary(self) -> dict:
+        """The stress entries of summary.json for a force-measured test.
+
+        The section gauge of the other tests (mean beam stress across mid-height,
+        calibrated so that the elastic slope is E) means nothing here: across a bent
+        beam's section tension and compression cancel, and the Nooru-Mohamed shear
+        phase moves no tension face, so its fitted lambda and modulus came out negative
+        and the reported stress was uncalibrated. The peak stress is therefore the
+        nominal one from the peak force, as the thesis and the tests' literature state
+        it: bending sigma_N = 1.5 F S / (b D^2) (S span, b thickness, D depth); Nooru-
+        Mohamed F_T / (side x thickness), with the strain at the peak the tension
+        displacement over the side. Entries with no meaning here are NaN.
+        """
+        if not self.meters:
+            return {}
+        from mesolab.loading.geometry import bending_dimensions, nooru_mohamed_dimensions
+
+        rows = np.asarray(self.force_rows, dtype=float)
+        peak = int(np.argmax(rows[:, 2]))
+        loading = self.scenario.loading
+        nan = float("nan")
+        if self.setup.kind == "three_point_bending":
+            dims = bending_dimensions(loading)
+            stress = 1.5 * rows[peak, 2] * dims["span"] / (dims["thickness"]
+                                                          * dims["depth"] ** 2)
+            strain = nan
+        else:
+            dims = nooru_mohamed_dimensions(loading)
+            stress = rows[peak, 2] / (dims["side"] * dims["thickness"])
+            strain = rows[peak, 1] / self.setup.gauge_length
+        return {"peak_stress": float(stress), "strain_at_peak": float(strain),
+                "young_modulus": nan, "poisson_ratio": nan, "stress_scale_lambda": nan}
+
     def force_summary(self) -> dict:
         """peak_force (N) and its deflection (bending); tension and shear (NM).
 

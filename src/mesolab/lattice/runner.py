@@ -364,8 +364,11 @@ class LatticeRun(ForceTests):
                     self._record_forces()
                     bar.update(min(chunk, max(0, expected - bar.n)))
                     stress = self.calibration.stress(row.raw_stress)
-                    bar.set_postfix(stress=f"{stress / 1e6:.3g} MPa",
-                                    broken=row.broken_beams, refresh=False)
+                    # a force test's section stress is not its measure (see
+                    # nominal_stress_summary): show its loaded group's force
+                    measure = ({"force": f"{self.force_rows[-1][2] / 1e3:.3g} kN"}
+                               if self.force_rows else {"stress": f"{stress / 1e6:.3g} MPa"})
+                    bar.set_postfix(**measure, broken=row.broken_beams, refresh=False)
                     if lines is not None:
                         lines.update(self.state.step,
                                      partial(self._progress_measures, row, stress),
@@ -461,7 +464,7 @@ class LatticeRun(ForceTests):
                                    else None),
             "aggregate_count": (int(len(aggregates.diameters)) if aggregates is not None
                                 else None),
-        }
+        } | self.nominal_stress_summary()
 
     def write_plots(self) -> None:
         if self.meters:
