@@ -50,6 +50,9 @@ def test_shear_gives_an_inclined_crack(tmp_path):
         tmp_path, {"size": [size, size], "cell": 0.002, "seed": 1}, MATERIAL,
         {"test": "shear", "edges": "rough", "step": 4e-9, "max_strain": 0.003,
          "stop_at_fraction_of_peak": 0.3})
+    # the elastic slope tau / gamma is a shear modulus: below E, and no Young modulus
+    assert np.isnan(summary["young_modulus"]) and np.isnan(summary["poisson_ratio"])
+    assert 0.2 * MATERIAL["young"] < summary["shear_modulus"] < 0.8 * MATERIAL["young"]
     centre, _, _ = broken_beams(run)
     inner = centre[(centre[:, 1] > 0.15 * size) & (centre[:, 1] < 0.85 * size)]
     assert len(inner) > 20

@@ -436,14 +436,18 @@ class LatticeRun(ForceTests):
                     for k, c in enumerate(counts)}
 
         aggregates = getattr(self.specimen, "aggregates", None)
+        sheared = self.scenario.loading.test == "shear"
         extra = self.force_summary()
         return extra | {
             "scenario": self.scenario.model_dump(mode="json"),
             "test": self.scenario.loading.test,
             "peak_stress": float(stress[peak]),
             "strain_at_peak": float(strain[peak]),
-            "young_modulus": young,
-            "poisson_ratio": poisson if self.scenario.loading.test != "shear" else float("nan"),
+            # in shear the elastic slope is tau / gamma (gamma: the top's shift over the
+            # height), a shear modulus, not E
+            "young_modulus": young if not sheared else float("nan"),
+            "shear_modulus": young if sheared else float("nan"),
+            "poisson_ratio": poisson if not sheared else float("nan"),
             "nodes": s.n_nodes,
             "beams": s.n_beams,
             "springs": s.n_springs,
