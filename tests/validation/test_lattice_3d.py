@@ -84,3 +84,38 @@ def test_twisted_bar_returns_and_torsional_response_grows_with_k_t():
         assert abs(final) < 0.2 * loaded  # back towards its shape
     remaining = [abs(results[k][1]) / results[k][0] for k in (0.0, 0.6, 3.0)]
     assert remaining[0] > remaining[1] > remaining[2]
+
+
+def _torsion_against_tension(cells: int) -> float:
+    """G of a 2 x 2 x 4 bar in torsion over E / (2 (1 + nu)) of the same bar in
+    tension (E from the balanced end force, in the same units as the torque)."""
+    from mesolab.analysis.forces import GroupForce, force_area
+
+    size, cell = [2.0, 2.0, 4.0], 2.0 / cells
+    material = Material(eps_min=1.0, p=0.6, k_t=0.6, young=1.0)
+    steps = 400 * cells  # the deformation crosses the bar and settles (measured)
+    lattice, setup = make_lattice(dimension=3, size=size, cell=cell, fracture=False,
+                                  material=material, seed=1, increment=1e-5 * cell)
+    s = lattice.state
+    factor = force_area(s, lattice.table, setup.section_point, setup.face_normal, 4.0)
+    meter = GroupForce(s, lattice.table, setup.moving, setup.face_normal, factor)
+    gauge = SpecimenGauge(lattice, setup)
+    lattice.advance(steps)
+    row = gauge.measure()
+    young, poisson = meter.measure() / 4.0 / row.strain, -row.lateral_strain / row.strain
+    lattice, setup = make_lattice(dimension=3, size=size, cell=cell, test="torsion",
+                                  edges="rough", increment=2e-5, fracture=False,
+                                  material=material, seed=1)
+    gauge = SpecimenGauge(lattice, setup)
+    lattice.advance(steps)
+    row = gauge.measure()
+    return row.raw_stress / row.strain / (young / (2 * (1 + poisson)))
+
+
+def test_torsion_stiffness_approaches_saint_venant_as_the_section_grows():
+    """A bar's G in torsion against E / (2 (1 + nu)) of its own tension: stiffer at a
+    few cells across (a boundary layer), less so with more (measured 1.32 at 6 cells,
+    1.23 at 8; docs/lattice.md, "Torsion")."""
+    coarse, fine = _torsion_against_tension(6), _torsion_against_tension(8)
+    assert 1.0 < fine < coarse < 1.45
+    assert fine < 1.0 + 0.85 * (coarse - 1.0)  # the excess falls about as g / a

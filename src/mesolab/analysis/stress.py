@@ -18,6 +18,8 @@ the mesh and on the lateral contraction, not on E. Shear stress uses the same tr
 vector t = sum k_l E eps n sign(n . n_A) / sum k_l projected on the shear direction,
 with the affine normalisation lambda_s = sum k_l (n.e_s)^2 |n.n_A| / sum k_l (no
 calibration), so its slope is the lattice's shear stiffness in the units of E.
+Torsion reports Saint-Venant's gamma_max and tau_max from the top face's twist and
+torque instead (:mod:`mesolab.analysis.torsion`), uncalibrated: tau_max is in Pa.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mesolab.analysis.torsion import twist_angle
 from mesolab.errors import InputError
 from mesolab.loading.setups import Setup
 
@@ -70,6 +73,36 @@ class SpecimenGauge:
         self.shear_norm = float(np.sum(self.k_l * cos_s**2 * np.abs(cos_n))) / self.k_sum
         self.initial_gap = self._gap()
         self.initial_lateral = [self._width(lo, hi, n) for lo, hi, n, _ in setup.lateral]
+        if setup.kind == "torsion":
+            self._init_torsion()
+
+    def _init_torsion(self) -> None:
+        """Torsion: twist and torque give Saint-Venant's gamma_max and tau_max
+        (:mod:`mesolab.analysis.torsion`), whose elastic slope is G."""
+        from mesolab.analysis.forces import force_area
+        from mesolab.analysis.torsion import GroupTorque, saint_venant
+
+        s, setup = self.lattice.state, self.setup
+        sides = sorted((w for _, _, _, w in setup.lateral), reverse=True)
+        if len(sides) != 2:
+            raise InputError(f"loading.test 'torsion' needs the four side faces free (got "
+                             f"{len(sides)} free pairs)")
+        a, b = sides
+        beta, k1 = saint_venant(a, b)
+        factor = force_area(s, self.lattice.table, setup.section_point, setup.face_normal,
+                            a * b)
+        self.torque = GroupTorque(s, self.lattice.table, setup.moving, setup.section_point,
+                                  setup.face_normal, factor)
+        self.initial_moving = s.position[setup.moving].copy()
+        #: gamma_max per rad of twist and tau_max per N m of torque (Eq. 1 there)
+        self.strain_per_twist = k1 * b / setup.gauge_length
+        self.stress_per_torque = k1 / (beta * a * b**2)
+
+    def twist(self) -> float:
+        """Torsion: the moving face's rotation about the bar's axis, rad."""
+        return twist_angle(self.initial_moving,
+                           self.lattice.state.position[self.setup.moving],
+                           self.setup.section_point, self.setup.face_normal)
 
     def _gap(self) -> float:
         p = self.lattice.state.position
@@ -82,6 +115,12 @@ class SpecimenGauge:
 
     def measure(self) -> Row:
         s = self.lattice.state
+        if self.setup.kind == "torsion":
+            strain = self.strain_per_twist * self.twist()
+            stress = self.stress_per_torque * self.torque.measure()
+            return Row(step=s.step, strain=strain, raw_stress=stress,
+                       projected_strain=strain, lateral_strain=float("nan"),
+                       broken_beams=int(s.n_beams - np.count_nonzero(s.alive)))
         strain_macro = (self._gap() - self.initial_gap) / self.setup.gauge_length
         lateral = [(self._width(lo, hi, n) - w0) / w for (lo, hi, n, w), w0 in
                    zip(self.setup.lateral, self.initial_lateral, strict=True)]
@@ -128,6 +167,10 @@ class StressCalibration:
         the window when given, so that round-off cannot move a row in or out of it."""
         if self.kind == "shear":
             self.factor = self.shear_norm if self.shear_norm > 0 else 1.0
+            self.frozen = True
+            return
+        if self.kind == "torsion":  # tau_max from the torque in N m: in Pa already
+            self.factor = 1.0
             self.frozen = True
             return
         if self.frozen:

@@ -34,7 +34,8 @@ def demo_scenario_path() -> Path:
 
 
 def peak_words(summary: dict) -> str:
-    """The run's peak for its last line: the stress, or the force of a force test."""
+    """The run's peak for its last line: the stress, or the force or torque of the
+    tests measured by them."""
     if summary["test"] == "three_point_bending":
         return (f"peak force {summary['peak_force'] / 1e3:.4g} kN at deflection "
                 f"{summary['deflection_at_peak'] * 1e3:.3g} mm (sigma_N "
@@ -43,6 +44,10 @@ def peak_words(summary: dict) -> str:
         return (f"peak tension {summary['peak_force'] / 1e3:.4g} kN at "
                 f"{summary['tension_displacement_at_peak'] * 1e3:.3g} mm under shear "
                 f"{summary['shear_force_held_mean'] / 1e3:.4g} kN")
+    if summary["test"] == "torsion":
+        return (f"peak torque {summary['peak_torque']:.4g} N m at twist "
+                f"{summary['twist_at_peak']:.3g} rad (tau_max "
+                f"{summary['peak_stress'] / 1e6:.3f} MPa)")
     return (f"peak stress {summary['peak_stress'] / 1e6:.3f} MPa at strain "
             f"{summary['strain_at_peak']:.3g}")
 

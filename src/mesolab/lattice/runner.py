@@ -198,7 +198,10 @@ class LatticeRun(ForceTests):
 
     # -- recording ------------------------------------------------------------------
     def nominal_strain(self, step: int) -> float:
-        """Imposed displacement of the moving face over the gauge length (exact)."""
+        """Imposed displacement of the moving face over the gauge length (exact); in
+        torsion the imposed twist's gamma_max (the increment is then an angle)."""
+        if self.setup.kind == "torsion":
+            return step * self.increment * self.gauge.strain_per_twist
         return step * self.increment / self.setup.gauge_length
 
     def stresses(self) -> np.ndarray:
@@ -436,15 +439,19 @@ class LatticeRun(ForceTests):
                     for k, c in enumerate(counts)}
 
         aggregates = getattr(self.specimen, "aggregates", None)
-        sheared = self.scenario.loading.test == "shear"
+        sheared = self.scenario.loading.test in ("shear", "torsion")
         extra = self.force_summary()
+        if self.setup.kind == "torsion":  # the peak as the bar's own torque and twist
+            extra |= {"peak_torque": float(stress[peak]) / self.gauge.stress_per_torque,
+                      "twist_at_peak": float(strain[peak]) / self.gauge.strain_per_twist}
         return extra | {
             "scenario": self.scenario.model_dump(mode="json"),
             "test": self.scenario.loading.test,
             "peak_stress": float(stress[peak]),
             "strain_at_peak": float(strain[peak]),
-            # in shear the elastic slope is tau / gamma (gamma: the top's shift over the
-            # height), a shear modulus, not E
+            # in shear and torsion the elastic slope is tau / gamma (shear: the top's
+            # shift over the height; torsion: Saint-Venant's tau_max and gamma_max), a
+            # shear modulus, not E
             "young_modulus": young if not sheared else float("nan"),
             "shear_modulus": young if sheared else float("nan"),
             "poisson_ratio": poisson if not sheared else float("nan"),
