@@ -491,8 +491,11 @@ class LatticeRun(ForceTests):
             return
         strain = [r.strain for r in self.rows]
         title = f"{self.scenario.specimen.dimension}D {self.scenario.loading.test}"
-        ylabel = "shear stress [MPa]" if self.scenario.loading.test == "shear" else "stress [MPa]"
-        plots.plot_curve(self.out / "curve.png", strain, self.stresses(), title, ylabel=ylabel)
+        labels = {"shear": ("strain [-]", "shear stress [MPa]"),
+                  "torsion": ("gamma_max (Saint-Venant) [-]", "tau_max [MPa]")}
+        xlabel, ylabel = labels.get(self.scenario.loading.test, ("strain [-]", "stress [MPa]"))
+        plots.plot_curve(self.out / "curve.png", strain, self.stresses(), title,
+                         xlabel=xlabel, ylabel=ylabel)
         s = self.state
         plots.plot_cracks(self.out / "cracks.png", s.position, s.node_a, s.node_b, s.phase,
                           s.alive, s.broken_step, title)
