@@ -119,9 +119,13 @@ class GroupForce:
         self.scale = area_factor * mean_modulus(state, table)  # K, N
         self.state = state
 
-    def measure(self) -> float:
-        """Force the machine applies to the group along ``direction``, N."""
+    def beam_forces(self) -> np.ndarray:
+        """The forces s_i g_i of Eq. (2) that the group's beams exert on it, in units
+        of k_l (zero for removed beams), shape (beams, dimension)."""
         s = self.state
         b = self.beams
-        share = np.where(s.alive[b], (s.align[b] @ self.direction) * self.sign, 0.0)
-        return float(-self.scale * np.sum(share))
+        return np.where(s.alive[b, None], s.align[b] * self.sign[:, None], 0.0)
+
+    def measure(self) -> float:
+        """Force the machine applies to the group along ``direction``, N."""
+        return float(-self.scale * np.sum(self.beam_forces() @ self.direction))

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mesolab.analysis.forces import mean_modulus
+from mesolab.analysis.forces import GroupForce
 
 #: terms of the Saint-Venant series (n = 1, 3, ..., 2 TERMS - 1): the tanh and cosh
 #: series converge as n^-5 and exponentially, so 50 terms give double precision
@@ -68,7 +68,7 @@ def twist_angle(initial: np.ndarray, current: np.ndarray, centre: np.ndarray,
     return float(np.arctan2(np.sum(np.cross(r0, r) @ axis), np.sum(r0 * r)))
 
 
-class GroupTorque:
+class GroupTorque(GroupForce):
     """Torque in N m the machine applies to a node group about an axis (Eq. 2 of
     :mod:`mesolab.analysis.forces`, node by node).
 
@@ -88,24 +88,13 @@ class GroupTorque:
 
     def __init__(self, state, table: np.ndarray, nodes: np.ndarray, centre: np.ndarray,
                  axis: np.ndarray, area_factor: float):
-        member = np.zeros(state.n_nodes, dtype=bool)
-        member[nodes] = True
-        in_a = member[state.node_a]
-        in_b = member[state.node_b]
-        self.beams = np.flatnonzero(in_a ^ in_b)
-        self.sign = np.where(in_b[self.beams], 1.0, -1.0)
+        super().__init__(state, table, nodes, axis, area_factor)
         # the beam's end in the group, where its force acts on the group
-        self.node = np.where(in_b[self.beams], state.node_b[self.beams],
-                             state.node_a[self.beams])
+        b = self.beams
+        self.node = np.where(self.sign > 0, state.node_b[b], state.node_a[b])
         self.centre = np.asarray(centre, float)
-        self.axis = np.asarray(axis, float)
-        self.scale = area_factor * mean_modulus(state, table)  # K, N
-        self.state = state
 
     def measure(self) -> float:
         """Torque about the axis, N m (positive counter-clockwise about ``axis``)."""
-        s = self.state
-        b = self.beams
-        force = np.where(s.alive[b, None], s.align[b] * self.sign[:, None], 0.0)
-        arm = s.position[self.node] - self.centre
-        return float(-self.scale * np.sum(np.cross(arm, force) @ self.axis))
+        arm = self.state.position[self.node] - self.centre
+        return float(-self.scale * np.sum(np.cross(arm, self.beam_forces()) @ self.direction))
