@@ -87,3 +87,14 @@ def test_a_torsion_run_reports_the_shear_modulus_torque_and_twist(tmp_path):
         rows = np.array([[float(v) for v in r] for r in list(csv.reader(handle))[1:]])
     nominal = rows[:, 0] * run.increment * run.gauge.strain_per_twist
     assert rows[:, 1] == pytest.approx(nominal, rel=1e-6, abs=1e-12)
+
+
+def test_edges_given_to_a_test_that_sets_its_own_boundary_are_refused():
+    from mesolab.errors import InputError
+
+    specimen = {"dimension": 3, "size": [0.02, 0.02, 0.04], "cell": 0.004}
+    with pytest.raises(InputError, match="loading.edges applies only to tension, "
+                                         "compression, shear; torsion sets its own"):
+        parse_scenario({"specimen": specimen,
+                        "loading": {"test": "torsion", "edges": "smooth"}})
+    parse_scenario({"specimen": specimen, "loading": {"test": "shear", "edges": "rough"}})

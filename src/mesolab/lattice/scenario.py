@@ -20,6 +20,10 @@ from mesolab.specimen.build import SpecimenConfig
 S_CRITICAL = 500
 
 
+#: the tests whose loaded faces are smooth or rough (``loading.edges``)
+EDGED_TESTS = ("tension", "compression", "shear")
+
+
 class LoadingConfig(Strict):
     """The ``[loading]`` table: test, edges, increment and stop rules (Ch. 5)."""
 
@@ -182,6 +186,18 @@ def check_control(loading: LoadingConfig) -> None:
                          f"{loading.test!r})")
 
 
+def check_edges(loading: LoadingConfig) -> None:
+    """Refuse a ``loading.edges`` given to a test whose loaded faces it does not set.
+
+    Only tension, compression and shear choose between smooth and rough faces; torsion
+    holds its bottom face and turns its top face whole, and bending and Nooru-Mohamed
+    load node groups of their own, so an ``edges`` there would be silently ignored.
+    """
+    if "edges" in loading.model_fields_set and loading.test not in EDGED_TESTS:
+        raise InputError(f"loading.edges applies only to {', '.join(EDGED_TESTS)}; "
+                         f"{loading.test} sets its own boundary (got {loading.edges!r})")
+
+
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
     check_tables(data, sorted(set(TABLES) | {"phases", "aggregates", "nonlocal"}))
@@ -198,6 +214,7 @@ def parse_scenario(data: dict) -> Scenario:
     if "nonlocal" in data:
         tables["nonlocal_"] = validate(NonlocalConfig, data["nonlocal"], prefix="nonlocal")
     check_control(tables["loading"])
+    check_edges(tables["loading"])
     from mesolab.loading.geometry import derive_specimen
 
     tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])
