@@ -94,7 +94,7 @@ def test_edges_given_to_a_test_that_sets_its_own_boundary_are_refused():
 
     specimen = {"dimension": 3, "size": [0.02, 0.02, 0.04], "cell": 0.004}
     with pytest.raises(InputError, match="loading.edges applies only to tension, "
-                                         "compression, shear; torsion sets its own"):
+                                         "compression or shear \\(got test 'torsion'\\)"):
         parse_scenario({"specimen": specimen,
                         "loading": {"test": "torsion", "edges": "smooth"}})
     parse_scenario({"specimen": specimen, "loading": {"test": "shear", "edges": "rough"}})

@@ -309,13 +309,17 @@ class LatticeRun(ForceTests):
                 f"{names[2].replace('_', ' ')} {last[2] / 1e3:.3g} kN")
 
     def step_bound(self) -> int:
-        """The most steps the run can take, for its progress bar and lines: to max_strain,
-        to the bending's max_deflection under deflection control, else max_steps (torsion,
-        CMOD control, Nooru-Mohamed's force-controlled shear). Its stop rule (the stress
-        or force falling below a fraction of its peak) usually ends it sooner."""
+        """The most steps the run can take, for its progress bar and lines: to max_strain
+        (torsion: its gamma_max), to the bending's max_deflection under deflection
+        control, else max_steps (CMOD control, Nooru-Mohamed's force-controlled shear).
+        Its stop rule (the stress or force falling below a fraction of its peak) usually
+        ends it sooner."""
         loading = self.scenario.loading
-        if (loading.test in ("torsion", "nooru_mohamed") or self.opening is not None):
+        if loading.test == "nooru_mohamed" or self.opening is not None:
             return loading.max_steps
+        if loading.test == "torsion":
+            return min(loading.max_steps,
+                       int(np.ceil(loading.max_strain / max(self.nominal_strain(1), 1e-300))))
         if loading.test == "three_point_bending":
             limit = deflection_limit(loading)
         else:

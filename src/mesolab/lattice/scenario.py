@@ -20,8 +20,19 @@ from mesolab.specimen.build import SpecimenConfig
 S_CRITICAL = 500
 
 
-#: the tests whose loaded faces are smooth or rough (``loading.edges``)
-EDGED_TESTS = ("tension", "compression", "shear")
+_BENDING, _NM = ("three_point_bending",), ("nooru_mohamed",)
+_FACES = ("tension", "compression", "shear")
+#: the tests that read each [loading] key other than test, step, max_steps, fracture and
+#: stop_at_fraction_of_peak, which all read (control and max_cmod: check_control)
+KEY_TESTS = {
+    "edges": _FACES,  # smooth or rough loaded faces
+    "axis": _FACES + ("torsion",),
+    "max_strain": _FACES + ("torsion",) + _NM,  # bending stops on max_deflection
+    "depth": _BENDING + _NM, "thickness": _BENDING + _NM,
+    "notch_depth": _BENDING + _NM, "notch_width": _BENDING + _NM,
+    "span": _BENDING, "overhang": _BENDING, "max_deflection": _BENDING,
+    "path": _NM, "shear_force": _NM, "shear_rate": _NM,
+}
 
 
 class LoadingConfig(Strict):
@@ -186,16 +197,19 @@ def check_control(loading: LoadingConfig) -> None:
                          f"{loading.test!r})")
 
 
-def check_edges(loading: LoadingConfig) -> None:
-    """Refuse a ``loading.edges`` given to a test whose loaded faces it does not set.
+def check_applicable(loading: LoadingConfig) -> None:
+    """Refuse a ``[loading]`` key given to a test that does not use it.
 
-    Only tension, compression and shear choose between smooth and rough faces; torsion
-    holds its bottom face and turns its top face whole, and bending and Nooru-Mohamed
-    load node groups of their own, so an ``edges`` there would be silently ignored.
+    Each test reads only some of the table's keys (:data:`KEY_TESTS`); a key meant for
+    another test, ``span`` in a Nooru-Mohamed run or ``edges`` in torsion, which holds
+    its bottom face and turns its top face whole, would otherwise be ignored silently.
+    Keys left at their defaults are not judged.
     """
-    if "edges" in loading.model_fields_set and loading.test not in EDGED_TESTS:
-        raise InputError(f"loading.edges applies only to {', '.join(EDGED_TESTS)}; "
-                         f"{loading.test} sets its own boundary (got {loading.edges!r})")
+    for key, tests in KEY_TESTS.items():
+        if key in loading.model_fields_set and loading.test not in tests:
+            names = ", ".join(tests[:-1]) + " or " * (len(tests) > 1) + tests[-1]
+            raise InputError(f"loading.{key} applies only to {names} (got test "
+                             f"{loading.test!r})")
 
 
 def parse_scenario(data: dict) -> Scenario:
@@ -214,7 +228,7 @@ def parse_scenario(data: dict) -> Scenario:
     if "nonlocal" in data:
         tables["nonlocal_"] = validate(NonlocalConfig, data["nonlocal"], prefix="nonlocal")
     check_control(tables["loading"])
-    check_edges(tables["loading"])
+    check_applicable(tables["loading"])
     from mesolab.loading.geometry import derive_specimen
 
     tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])

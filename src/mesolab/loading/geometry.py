@@ -62,11 +62,7 @@ def derive_specimen(specimen: SpecimenConfig, loading) -> SpecimenConfig:
     """
     test = loading.test
     if test not in ("three_point_bending", "nooru_mohamed"):
-        for key in ("depth", "span", "overhang", "notch_depth", "notch_width",
-                    "max_deflection", "path", "shear_force"):
-            if getattr(loading, key) is not None:
-                raise InputError(f"loading.{key} applies only to three_point_bending or "
-                                 f"nooru_mohamed (got test {test!r})")
+        # their keys in other tests: mesolab.lattice.scenario.check_applicable
         return specimen
     dimension = specimen.dimension
     if test == "three_point_bending":
