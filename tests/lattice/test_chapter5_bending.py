@@ -101,7 +101,9 @@ def test_summary_stress_is_the_nominal_strength_and_the_last_line_the_force(bent
     from mesolab.lattice.cli import peak_words
 
     runner, summary, out = bent
-    depth, span, thickness = 0.04, 0.12, 0.04
+    loading = BEAM["loading"]
+    depth, thickness = loading["depth"], loading["thickness"]
+    span = 3 * depth  # the default span
     assert summary["peak_stress"] == pytest.approx(
         1.5 * summary["peak_force"] * span / (thickness * depth**2))
     assert np.isnan(summary["young_modulus"]) and np.isnan(summary["strain_at_peak"])

@@ -98,7 +98,7 @@ def test_summary_stress_is_the_nominal_tension_stress(controlled):
     The elastic prism's apparent modulus is then near E (two 1/8-deep, 5 mm notches
     soften it; measured 0.90 E)."""
     run, summary, rows = controlled
-    side = thickness = 0.05
+    side, thickness = ELASTIC["loading"]["depth"], ELASTIC["loading"]["thickness"]
     assert summary["peak_stress"] == pytest.approx(summary["peak_force"] / (side * thickness))
     assert summary["strain_at_peak"] == pytest.approx(
         summary["tension_displacement_at_peak"] / side)
