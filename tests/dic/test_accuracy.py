@@ -171,3 +171,38 @@ def test_results_do_not_depend_on_thread_count(speckle):
     for a, b in zip(results[0], results[-1], strict=True):
         assert np.array_equal(a.u, b.u, equal_nan=True)
         assert np.array_equal(a.flags, b.flags)
+
+
+def test_roi_at_the_image_corner_keeps_its_points(speckle):
+    """A small ROI in the image corner, translated up and to the right.
+
+    Its one seed used to be the corner point, whose subset leaves the image when the
+    specimen moves up by 1.7 px: no seed, so every point was ``no_initial_guess``.
+    """
+    _, image = speckle
+    deformed = synthetic.fourier_shift(image, 2.3, -1.7)
+    grid = make_grid(image.shape, 21, 5, roi=(0, 0, 41, 41))
+    result = correlate_icgn(image, deformed, grid)
+    ok = result.valid()
+    # Only the top row's subsets (y from 0) really leave the image, by 1.7 px.
+    assert ok[1:].all() and not ok[0].any()
+    assert np.abs(result.u[ok] - 2.3).max() < 0.01
+    assert np.abs(result.v[ok] + 1.7).max() < 0.01
+
+
+def test_denser_seeds_are_tried_when_every_seed_fails():
+    """A 3 % dilation of a 61x61 px image: every border subset leaves the image.
+
+    The default seeds (the four corner points of the 9x9 grid) all fail; the interior
+    7x7 points are measurable and must be found, with u = 0.03 (x - 30) exactly.
+    """
+    shape = (61, 61)
+    pattern = synthetic.SpecklePattern(shape, size=4.0, seed=5)
+    image = synthetic.render(pattern, shape)
+    deformed = synthetic.render(pattern, shape, synthetic.uniform_strain(0.03, 0.03, 0.0, (30, 30)))
+    grid = make_grid(shape, 21, 5)
+    result = correlate_icgn(image, deformed, grid)
+    ok = result.valid()
+    assert ok[1:-1, 1:-1].all()
+    assert np.abs(result.u[ok] - 0.03 * (result.x[ok] - 30)).max() < 0.005
+    assert np.abs(result.v[ok] - 0.03 * (result.y[ok] - 30)).max() < 0.005

@@ -87,20 +87,63 @@ def _extrapolate(parameters: np.ndarray, dx: np.ndarray, dy: np.ndarray) -> np.n
     return guess
 
 
+# A denser seed grid is tried while no seed succeeds, up to this many seeds: enough for
+# any small ROI, while a hopeless pair (a blank frame) stays cheap on a large grid.
+MAX_FALLBACK_SEEDS = 4096
+
+
+def _seed_indices(shape: tuple[int, int], stride: int) -> np.ndarray:
+    """Flat indices of a sub-grid of points ``stride`` apart, centred in the grid.
+
+    Centred, so that a single seed (a small ROI) is the middle point, whose subset is
+    the last to leave the image, rather than the corner one.
+    """
+    ny, nx = shape
+    rows = np.arange(((ny - 1) % stride) // 2, ny, stride)
+    cols = np.arange(((nx - 1) % stride) // 2, nx, stride)
+    return (rows[:, None] * nx + cols[None, :]).ravel()
+
+
 def _seed_guesses(prepared, deformed, coefficients, grid, xs, ys, search, settings):
     """Guesses for all points from a coarse grid of integer-searched, IC-GN-refined seeds.
 
+    Seeds are about two subsets apart; while none of them succeeds (e.g. every seed's
+    subset leaves the image), the seed grid is made denser, up to
+    ``MAX_FALLBACK_SEEDS`` seeds or every point.
+
     Returns the (n, 6) guesses (NaN where no good seed exists) and seed counts.
     """
-    ny, nx = grid.shape
     # Seeds about two subsets apart: the integer search is the costly part, and the
     # affine extrapolation from a converged seed is good over that distance.
     stride = max(1, int(round(2.0 * grid.subset / grid.step)))
-    rows = np.arange(0, ny, stride)
-    cols = np.arange(0, nx, stride)
-    index = (rows[:, None] * nx + cols[None, :]).ravel()
-    sx, sy = xs[index], ys[index]
     rigid = global_shift(prepared.image, deformed, grid.roi)
+    tried = 0
+    while True:
+        index = _seed_indices(grid.shape, stride)
+        sx, sy, parameters, good = _seed_run(prepared, deformed, coefficients, grid, xs, ys,
+                                             index, rigid, search, settings)
+        tried += int(index.size)
+        if np.any(good) or stride == 1:
+            break
+        stride = max(1, stride // 2)
+        if _seed_indices(grid.shape, stride).size > MAX_FALLBACK_SEEDS:
+            break
+    guesses = np.full((xs.size, 6), np.nan)
+    if not np.any(good):
+        return guesses, tried, 0
+    tree = cKDTree(np.column_stack([sx[good], sy[good]]))
+    _, nearest = tree.query(np.column_stack([xs, ys]))
+    source = parameters[good][nearest]
+    guesses = _extrapolate(source, xs - sx[good][nearest], ys - sy[good][nearest])
+    return guesses, tried, int(good.sum())
+
+
+def _seed_run(prepared, deformed, coefficients, grid, xs, ys, index, rigid, search, settings):
+    """Integer search around the rigid translation, then IC-GN, at the points ``index``.
+
+    Returns the seeds' coordinates, IC-GN parameters and good-seed mask.
+    """
+    sx, sy = xs[index], ys[index]
     displacement = np.empty((index.size, 2))
     quality = np.empty(index.size)
     on_edge = np.empty(index.size, dtype=np.bool_)
@@ -114,15 +157,7 @@ def _seed_guesses(prepared, deformed, coefficients, grid, xs, ys, search, settin
     seed_guess[on_edge, 0] = np.nan
     parameters, seed_flags, _, _ = _run(prepared, coefficients, sx, sy, grid.half, seed_guess,
                                         settings)
-    good = seed_flags == flag_codes.OK
-    guesses = np.full((xs.size, 6), np.nan)
-    if not np.any(good):
-        return guesses, int(index.size), 0
-    tree = cKDTree(np.column_stack([sx[good], sy[good]]))
-    _, nearest = tree.query(np.column_stack([xs, ys]))
-    source = parameters[good][nearest]
-    guesses = _extrapolate(source, xs - sx[good][nearest], ys - sy[good][nearest])
-    return guesses, int(index.size), int(good.sum())
+    return sx, sy, parameters, seed_flags == flag_codes.OK
 
 
 def _repair(prepared, coefficients, grid, xs, ys, result, settings, rounds):
