@@ -41,6 +41,28 @@ def test_read_formats(tmp_path, rng, suffix, bits, colour):
     assert np.mean(np.abs(grey - expected)) <= tolerance
 
 
+def test_multipage_tiff_reads_the_first_page(tmp_path, rng):
+    """A grey stack of N pages used to be read whole: 2 pages gave a "picture" 2 px
+    high, 3 pages were mixed by Eq. 3.1 as if they were R, G and B."""
+    import tifffile
+
+    pages = rng.integers(0, 255, size=(3, 12, 16)).astype(np.uint8)
+    for count in (2, 3):
+        path = tmp_path / f"stack{count}.tif"
+        tifffile.imwrite(path, pages[:count], photometric="minisblack")
+        grey = read_image(path)
+        assert grey.shape == (12, 16)
+        assert np.array_equal(grey, pages[0])
+    alpha = tmp_path / "grey_alpha.tif"
+    tifffile.imwrite(alpha, np.dstack([pages[0], np.full((12, 16), 255, np.uint8)]),
+                     photometric="minisblack", extrasamples=["unassalpha"])
+    assert np.array_equal(read_image(alpha), pages[0])
+    planar = tmp_path / "planar_rgb.tif"
+    tifffile.imwrite(planar, pages, photometric="rgb", planarconfig="separate")
+    assert np.allclose(read_image(planar, "red"), pages[0])
+    assert np.allclose(read_image(planar, "mean"), pages.mean(axis=0))
+
+
 def test_read_errors(tmp_path):
     with pytest.raises(InputError, match="must exist"):
         read_image(tmp_path / "missing.png")
@@ -138,3 +160,46 @@ def test_cli_bad_files_never_touch_existing_results(image_files, tmp_path, capsy
         assert message in capsys.readouterr().err
         assert (out / "dic_001.csv").read_text() == "keep me"
         assert sorted(p.name for p in out.iterdir()) == ["dic_001.csv"]
+
+
+def test_cli_rerun_is_refused_without_overwrite_and_leaves_no_earlier_results_with_it(
+        image_files, tmp_path, capsys):
+    """A rerun into the same folder used to overwrite file by file: it kept the earlier
+    run's dic_002.* and, with --no-maps, its dic_001_*.png maps beside the new
+    dic_001.csv. Now it is refused, as by the other commands, unless --overwrite, which
+    removes the earlier run's files (and only those) first."""
+    out = tmp_path / "out"
+    f = image_files
+    common = ["--subset", "21", "--step", "12", "--out", str(out), "--quiet"]
+    assert main(["dic", str(f / "ref.png"), str(f / "def1.png"), str(f / "def2.png"),
+                 *common]) == 0
+    (out / "notes.txt").write_text("mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+    assert main(["dic", str(f / "ref.png"), str(f / "ref.png"), "--no-maps", *common]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"mesolab dic: error: --out {str(out)!r} already holds results "
+                   "(dic_001.csv); use --overwrite to replace them, or another folder"]
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main(["dic", str(f / "ref.png"), str(f / "ref.png"), "--no-maps", "--overwrite",
+                 *common]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["dic_001.csv", "dic_001.npz", "notes.txt",
+                                                     "summary.json"]
+    data = np.load(out / "dic_001.npz")
+    assert np.nanmax(np.abs(data["u"])) < 1e-3  # the reference against itself
+    summary = json.loads((out / "summary.json").read_text())
+    assert [i["files"] for i in summary["images"]] == [["dic_001.csv", "dic_001.npz"]]
+
+
+@pytest.mark.parametrize("extra", [["--criterion", "r1"], ["--interpolation", "spline36"]])
+def test_cli_refuses_thesis_options_with_icgn(image_files, tmp_path, capsys, extra):
+    """--criterion and --interpolation used to be accepted with IC-GN and ignored."""
+    out = tmp_path / "out"
+    code = main(["dic", str(image_files / "ref.png"), str(image_files / "def1.png"),
+                 "--out", str(out)] + extra)
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert f"{extra[0]} applies to --method thesis only" in err[0]
+    assert f"got {extra[0]} {extra[1]} with --method icgn" in err[0]
+    assert not out.exists()

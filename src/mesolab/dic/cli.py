@@ -3,12 +3,15 @@
 The top-level CLI (:mod:`mesolab.cli`) adds ``--quiet`` and ``--threads`` and turns
 :class:`mesolab.errors.InputError` into a one-line message and exit status 2. Every
 input is validated (all images read, sizes compared, grid built) before anything is
-written, so bad input never touches existing results.
+written, so bad input never touches existing results. A folder that holds an earlier
+run's results is refused unless ``--overwrite`` is given, as by every mesolab command;
+with it, the earlier run's files are removed first, so the folder never mixes two runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
@@ -40,10 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", default="icgn", choices=("icgn", "thesis"),
                         help="icgn: IC-GN, affine subsets, bicubic B-spline (default); "
                              "thesis: integer search + correlation-peak interpolation (Sect. 3.2)")
-    parser.add_argument("--criterion", default="pearson", choices=("pearson", "r1"),
-                        help="thesis method: Pearson R2 (Eq. 3.3, default) or R1 (Eq. 3.2)")
-    parser.add_argument("--interpolation", default="sinc256", choices=("sinc256", "spline36"),
-                        help="thesis method: peak interpolation, Eq. 3.5 (default) or Eq. 3.4")
+    # No defaults here: None tells run() the option was not given, so that one given
+    # with --method icgn (which has neither) is refused rather than ignored.
+    parser.add_argument("--criterion", default=None, choices=("pearson", "r1"),
+                        help="thesis method only: Pearson R2 (Eq. 3.3, default) or R1 (Eq. 3.2)")
+    parser.add_argument("--interpolation", default=None, choices=("sinc256", "spline36"),
+                        help="thesis method only: peak interpolation, Eq. 3.5 (default) or "
+                             "Eq. 3.4")
     parser.add_argument("--channel", default="luminance", choices=("luminance", "red", "mean"),
                         help="colour component matched: Y of Eq. 3.1 (default), R or (R+G+B)/3")
     parser.add_argument("--roi", default=None, metavar="x0,y0,x1,y1",
@@ -62,6 +68,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "0.5 thesis)")
     parser.add_argument("--no-maps", action="store_true", help="skip the PNG maps")
     parser.add_argument("--out", default="dic", metavar="DIR", help="output folder (default dic)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results of an earlier run in --out (other files "
+                             "there are kept)")
+
+
+# The files a run writes (numbered per deformed image, maps and unfinished ``.part``
+# files included) and its summary.
+RESULT_FILE = re.compile(r"(dic_\d{3,}(\.csv|\.npz|_(u|v|exx|eyy|exy)\.png)|summary\.json)(\.part)?")
+
+
+def previous_results(out: Path, keep: list[str] = ()) -> list[Path]:
+    """The files of an earlier ``mesolab dic`` run in ``out`` (sorted; none if ``out``
+    does not exist), leaving out the files in ``keep`` (this run's input images)."""
+    if not out.is_dir():
+        return []
+    inputs = {Path(name).resolve() for name in keep}
+    return [path for path in sorted(out.iterdir())
+            if path.is_file() and RESULT_FILE.fullmatch(path.name)
+            and path.resolve() not in inputs]
+
+
+def remove_previous_results(out: Path, keep: list[str] = ()) -> list[str]:
+    """Delete the files of an earlier ``mesolab dic`` run in ``out``; return their names.
+
+    ``--overwrite`` replaces only the files the command writes itself, but all of them:
+    overwriting file by file, a shorter sequence, ``--no-maps`` or an interrupted run
+    would leave the earlier run's ``dic_NNN`` files beside the new ones, with nothing to
+    tell them apart. Files of any other name, and those in ``keep``, are kept.
+    """
+    removed = previous_results(out, keep)
+    for path in removed:
+        path.unlink()
+    return [path.name for path in removed]
 
 
 def _progress(total: int, quiet: bool):
@@ -79,9 +118,16 @@ def run(args: argparse.Namespace) -> int:
     from mesolab.dic.output import image_record, write_csv, write_maps, write_npz, write_summary
 
     started = time.perf_counter()
+    for option, value in (("--criterion", args.criterion), ("--interpolation", args.interpolation)):
+        if value is not None and args.method != "thesis":
+            raise InputError(f"{option} applies to --method thesis only; IC-GN uses ZNSSD and "
+                             f"a bicubic B-spline (got {option} {value} with --method "
+                             f"{args.method})")
+    defaults = Settings()
     roi = parse_roi(args.roi) if args.roi is not None else None
     settings = Settings(subset=args.subset, step=args.step, method=args.method,
-                        criterion=args.criterion, interpolation=args.interpolation,
+                        criterion=args.criterion or defaults.criterion,
+                        interpolation=args.interpolation or defaults.interpolation,
                         channel=args.channel, roi=roi, search=args.search, window=args.window,
                         strain=args.strain, mode=args.mode,
                         min_quality=args.min_quality).validate()
@@ -97,7 +143,13 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out must be a folder (got the file {str(out)!r})")
+    inputs = [args.reference, *args.deformed]
+    earlier = previous_results(out, inputs)
+    if earlier and not getattr(args, "overwrite", False):
+        raise InputError(f"--out {str(out)!r} already holds results ({earlier[0].name}); use "
+                         "--overwrite to replace them, or another folder")
     create_output_folder(out)
+    remove_previous_results(out, inputs)
     quiet = bool(getattr(args, "quiet", False))
     summary = {"mesolab_dic": 1, "reference": str(args.reference),
                "deformed": [str(d) for d in args.deformed], "settings": settings.as_dict(),
@@ -105,6 +157,9 @@ def run(args: argparse.Namespace) -> int:
                         "points": int(grid.shape[0] * grid.shape[1])},
                "strain_gauge_px": (settings.window - 1) * settings.step + settings.subset,
                "images": []}
+    # Written before the first image, so that an interrupted run leaves a folder whose
+    # summary lists exactly the images it holds.
+    write_summary(out / "summary.json", summary)
     images = (read_image(name, settings.channel) for name in args.deformed)
     with _progress(len(args.deformed), quiet) as bar:
         for result, source in zip(analyse_sequence(reference, images, settings), args.deformed, strict=False):

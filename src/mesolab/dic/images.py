@@ -1,7 +1,8 @@
 """Reading images and choosing the matching colour component (Kozicki 2007, Eq. 3.1).
 
 8- and 16-bit grey and RGB(A) images in PNG, TIFF, JPEG and BMP are read into float64
-grey levels (0-255 for 8 bit, 0-65535 for 16 bit). The channel used for matching is the
+grey levels (0-255 for 8 bit, 0-65535 for 16 bit). Of a multi-page TIFF only the first
+page is read. The channel used for matching is the
 luminance Y of Eq. 3.1 by default; the red component and the "grey" mean (R+G+B)/3 are
 the alternatives the thesis compares in Fig. 3.7 e, f.
 """
@@ -56,12 +57,18 @@ def _decode(path: Path) -> np.ndarray:
     if suffix in (".tif", ".tiff"):
         import tifffile
 
-        array = tifffile.imread(path)
-        # Multi-page or planar TIFFs: keep the first page, channels last.
-        if array.ndim == 3 and array.shape[0] in (3, 4) and array.shape[2] not in (3, 4):
-            array = np.moveaxis(array, 0, -1)
-        if array.ndim > 3:
-            array = array[0]
+        # The first page only: a multi-page TIFF (a camera's burst, an exported stack)
+        # read whole is an (N, H, W) array that would pass for an RGB image or a
+        # picture N px high. The page's own tags, not the array's shape, say where
+        # its samples are.
+        with tifffile.TiffFile(path) as handle:
+            page = handle.pages[0]
+            array = page.asarray()
+            if array.ndim == 3 and page.planarconfig == tifffile.PLANARCONFIG.SEPARATE:
+                array = np.moveaxis(array, 0, -1)
+            if array.ndim == 3 and page.photometric in (tifffile.PHOTOMETRIC.MINISBLACK,
+                                                        tifffile.PHOTOMETRIC.MINISWHITE):
+                array = array[..., 0]  # grey plus extra samples (alpha): the grey
         return array
     from PIL import Image
 
