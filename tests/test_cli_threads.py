@@ -58,3 +58,19 @@ def test_more_threads_than_numba_sees_are_capped_and_said(capsys):
         assert capsys.readouterr().err == ""
     finally:
         numba.set_num_threads(previous)
+
+
+@pytest.mark.parametrize("argv", [
+    ["--threads", "3", "--quiet", "bench", "--all"],
+    ["bench", "--all", "--threads", "3", "--quiet"],
+    ["--quiet", "bench", "--threads", "3", "--all"],
+])
+def test_the_common_options_are_taken_before_the_command_or_after_it(argv):
+    """``mesolab --threads 1 dic ...`` used to fail: the value was taken for the command
+    ("invalid choice: '3'") and the subcommand's own default would have reset it."""
+    from mesolab.cli import build_parser
+
+    args = build_parser(argv).parse_args(argv)
+    assert (args.command, args.threads, args.quiet) == ("bench", 3, True)
+    plain = build_parser(["bench"]).parse_args(["bench"])
+    assert (plain.threads, plain.quiet) == (None, False)

@@ -69,12 +69,33 @@ _DELEGATED = {
 }
 
 
-def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--quiet", action="store_true", help="no progress bar or chatter")
-    parser.add_argument("--threads", type=int, default=None, metavar="N",
+def _add_common(parser: argparse.ArgumentParser, default=None) -> None:
+    """``--quiet`` and ``--threads``, taken before the command or after it.
+
+    The subcommands' copies default to ``argparse.SUPPRESS``, so that an option given
+    before the command (``mesolab --threads 1 dic ...``) is not reset by the
+    subcommand's own default.
+    """
+    parser.add_argument("--quiet", action="store_true",
+                        default=False if default is None else default,
+                        help="no progress bar or chatter")
+    parser.add_argument("--threads", type=int, default=default, metavar="N",
                         help="number of compute threads (default: all cores, but 1 for silo, "
                              "dem, fem and couple runs, see their help; at most the cores "
                              "Numba sees)")
+
+
+def _command_word(argv: list[str]) -> str | None:
+    """The first word of ``argv`` that is neither an option nor ``--threads``' value."""
+    skip = False
+    for word in argv:
+        if skip:
+            skip = False
+        elif word == "--threads":
+            skip = True
+        elif not word.startswith("-"):
+            return word
+    return None
 
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
@@ -83,16 +104,15 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
         prog="mesolab", description=DESCRIPTION, epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"mesolab {__version__}")
+    _add_common(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    wanted = None
-    if argv:
-        wanted = next((a for a in argv if not a.startswith("-")), None)
+    wanted = _command_word(argv) if argv else None
     for name, (module, adder, _runner, helptext) in _DELEGATED.items():
         p = sub.add_parser(name, help=helptext, description=helptext,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         if name == wanted:
             getattr(importlib.import_module(module), adder)(p)
-            _add_common(p)
+            _add_common(p, default=argparse.SUPPRESS)
     return parser
 
 
