@@ -97,6 +97,30 @@ def test_missing_table_and_unknown_table_are_named():
         load({**scenario_data(), "walls": {}})
 
 
+@pytest.mark.parametrize("change, key", [
+    ({"test.servo_fraction": 0.5}, "servo_fraction"),
+    ({"test.consolidation_tolerance": 0.001}, "consolidation_tolerance"),
+    ({"test.consolidation_checks": 10}, "consolidation_checks"),
+    ({"test.consolidation_steps": 1000}, "consolidation_steps"),
+    ({"material.interaction_range": 1.2}, "material.interaction_range"),
+    ({"material.bond_friction_angle": 20.0}, "material.bond_friction_angle"),
+])
+def test_keys_that_the_test_would_not_read_are_refused(change, key):
+    # an oedometric test of a frictional, non-cohesive packing has no servo walls and
+    # makes no bonds: these keys were accepted and silently did nothing
+    with pytest.raises(InputError, match=key) as error:
+        load(scenario_data(**change))
+    assert "\n" not in str(error.value)
+    # the same keys are read, hence accepted, where the test uses them
+    data = scenario_data(**change)
+    data["material"].update(tensile_strength=0.1)
+    data["test"] = {"type": "tension", "settle_steps": 0, "strain_rate": 1.0,
+                    "final_strain": 0.01, "consolidation_pressure": 1e4,
+                    "grip_layer": 0.001, **{k.split(".")[1]: v for k, v in change.items()
+                                             if k.startswith("test.")}}
+    load(data)
+
+
 def test_cohesion_needs_a_loading_test():
     data = scenario_data(**{"material.tensile_strength": 0.1})
     data["test"] = {"type": "gravity_deposition", "settle_steps": 10}

@@ -134,7 +134,9 @@ def test_bad_triaxial_input_names_its_key():
 
 @pytest.mark.parametrize("phase", ["consolidating", "shearing"])
 def test_interrupted_triaxial_resumes_to_the_same_curve(tmp_path, monkeypatch, phase):
-    data = scenario(count=60, final_strain=0.01).model_dump(mode="json")
+    # the keys the scenario gave, not every default: a key the test does not read is
+    # refused when written
+    data = scenario(count=60, final_strain=0.01).model_dump(mode="json", exclude_unset=True)
     path = tmp_path / "tri.toml"
     path.write_text("".join(
         f"[{table}]\n" + "".join(f"{key} = {json.dumps(value)}\n"

@@ -20,6 +20,12 @@ from mesolab.errors import InputError
 TABLES = ("packing", "material", "test", "run")
 #: tests on a specimen bonded after consolidation
 BONDED = ("tension", "three_point_bending")
+#: [test] keys with defaults that only the servo-controlled consolidation reads
+#: (triaxial and the bonded tests)
+CONSOLIDATION_KEYS = ("consolidation_tolerance", "consolidation_checks",
+                      "consolidation_steps", "servo_fraction")
+#: [material] keys that only bonds read (a cohesive material)
+BOND_KEYS = ("interaction_range", "bond_friction_angle")
 
 
 class PackingTable(Strict):
@@ -127,6 +133,8 @@ class LoadingTable(Strict):
     ``final_strain`` times the span (:mod:`mesolab.dem.bending`); ``supports``:
     ``"contact"`` (default: supports and punch touch the beam by contact only, a simply
     supported beam) or ``"bonded"`` (they stay bonded to it, a partial clamp).
+    A key that the type does not read is refused, the consolidation's too
+    (:data:`CONSOLIDATION_KEYS`, for deposition and oedometric compression).
     """
 
     type: Literal["gravity_deposition", "oedometric_compression", "triaxial", "tension",
@@ -164,6 +172,12 @@ class LoadingTable(Strict):
         for key in ("consolidation_friction_angle", "servo_max_velocity"):
             if not consolidated and getattr(self, key) is not None:
                 raise ValueError(f"{key} does not apply to type {self.type!r}")
+        # these have defaults, so only a key written in the file tells: without servo
+        # walls (deposition, oedometric) nothing reads them, and silence would hide that
+        for key in CONSOLIDATION_KEYS:
+            if not consolidated and key in self.model_fields_set:
+                raise ValueError(f"{key} does not apply to type {self.type!r} (no servo "
+                                 f"consolidation; got {getattr(self, key)!r})")
         for key, types in (("consolidation_pressure", BONDED), ("grip_layer", BONDED),
                            ("support_length", ("three_point_bending",))):
             if self.type in types and getattr(self, key) is None:
@@ -220,6 +234,13 @@ def load(data: dict) -> Scenario:
         raise InputError(f"material.tensile_strength/cohesion need test.type = "
                          f"'oedometric_compression', 'tension' or 'three_point_bending' "
                          f"(bonds are made after settling; got {test.type!r})")
+    if not material.cohesive:
+        # no bond is made without a strength, so these would be read by nothing
+        for key in BOND_KEYS:
+            if key in material.model_fields_set:
+                raise InputError(f"material.{key} applies only to a cohesive material "
+                                 f"(tensile_strength or cohesion > 0: bonds); got "
+                                 f"{getattr(material, key)!r} with neither")
     if test.type in BONDED and not material.tensile_strength > 0:
         raise InputError(f"material.tensile_strength must be > 0 N for test.type = "
                          f"{test.type!r} (got {material.tensile_strength})")
