@@ -125,6 +125,16 @@ def test_scenario_errors_name_the_key(old, new, message):
     assert "\n" not in str(error.value)
 
 
+@pytest.mark.parametrize("key", ["scheme = 'five'", "distortion = 0.1", "seed = 3"])
+def test_box_mesher_keys_are_refused_with_a_mesh_file(key):
+    # a mesh file is read as it is: these keys were accepted and silently ignored
+    text = ("[mesh]\nfile = 'beam.msh'\n" + key + "\n[material]\nyoung_modulus = 30e9\n"
+            "poisson_ratio = 0.2\ndensity = 2400.0\n")
+    name = key.split(" ")[0]
+    with pytest.raises(InputError, match=f"^mesh.{name} does not apply with mesh.file"):
+        load(parse(text))
+
+
 def test_scenario_needs_mesh_and_material_and_known_tables():
     with pytest.raises(InputError, match=r"\[material\] table is required"):
         load({"mesh": {"length": 1, "width": 1, "height": 1, "divisions": [1, 1, 1]}})
@@ -175,6 +185,25 @@ def test_bad_input_exits_2_without_touching_results(tmp_path, capsys, main, tabl
     assert message in error and "\n" not in error
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert (out / "summary.json").read_text() == "precious"
+
+
+@pytest.mark.parametrize("test, message", [
+    ("", "past the fit's start"),
+    ("type = 'cantilever'\ngravity = [0.0, 0.0, -9.81]", "in the run's last tenth"),
+])
+def test_records_too_sparse_for_the_measure_exit_2(tmp_path, capsys, main, test, message):
+    # one record per run left E and nu NaN (uniaxial) or the cantilever's settling 0, a
+    # beam "at rest", from a run that had printed success
+    text = SCENARIO.format(mesh="", material="", test="", run="")
+    text = text.replace("record_every = 25", "record_every = 100000")
+    if test:
+        text = text.replace("strain = 1e-3", test)
+    path = tmp_path / "sparse.toml"
+    path.write_text(text)
+    assert main(["fem", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert "run.record_every 100000 leaves" in error and message in error
+    assert "\n" not in error and not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("far_end, sign", [("free", -1.0), ("fixed", 1.0)])

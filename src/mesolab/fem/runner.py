@@ -112,9 +112,37 @@ def prepare(scenario: Scenario) -> Prepared:
         raise InputError(f"the run would take {steps} steps (> 5e7); shorten the test "
                          "(test.strain_rate, test.duration, test.periods) or coarsen the mesh")
     record_every = run.record_every or max(1, steps // setup.records)
+    _check_records(setup, simulation.time_step, steps, record_every)
     snapshot_steps = (sorted({int(round(s)) for s in np.linspace(0, steps, run.snapshots)})
                       if run.snapshots > 1 else ([steps] if run.snapshots == 1 else []))
     return Prepared(setup, simulation, steps, record_every, snapshot_steps)
+
+
+def _check_records(setup, time_step: float, steps: int, record_every: int) -> None:
+    """InputError when ``run.record_every`` leaves too few curve rows for the setup's
+    measure, which would come out NaN (uniaxial: E and nu fitted on at least 3 rows past
+    the ramp) or vacuous (cantilever: the settling over the last tenth needs 2 rows)."""
+    recorded = np.unique(np.append(np.arange(0, steps + 1, record_every), steps))
+    time = recorded * time_step
+    from mesolab.fem.cantilever import Cantilever
+    from mesolab.fem.setups import UniaxialExtension
+
+    if isinstance(setup, UniaxialExtension):
+        ramp = setup.ramp_time
+        # the prescribed face's travel: quadratic over the ramp, then linear
+        travel = np.where(time < ramp, 0.5 * time**2 / ramp if ramp > 0 else 0.0,
+                          time - 0.5 * ramp) * abs(setup.velocity)
+        usable = int(np.count_nonzero(travel / setup.length >= abs(setup.fit_from_strain)
+                                      * (1.0 - 1e-9)))
+        needed, what = 3, f"past the fit's start at strain {setup.fit_from_strain:.3g}"
+    elif isinstance(setup, Cantilever):
+        usable = int(np.count_nonzero(time >= 0.9 * time[-1]))
+        needed, what = 2, "in the run's last tenth (the settling measure)"
+    else:
+        return
+    if usable < needed:
+        raise InputError(f"run.record_every {record_every} leaves {usable} curve rows {what} "
+                         f"of the run's {steps} steps; {needed} are needed: lower it")
 
 
 def write_vtu(path: Path, state: ElasticState) -> None:

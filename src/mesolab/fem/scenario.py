@@ -33,14 +33,19 @@ LEAST_BYTES_PER_TETRAHEDRON = 167.0 + 4 * 3 * 8.0
 
 TABLES = ("mesh", "material", "test", "run")
 BOX_KEYS = ("length", "width", "height", "divisions")
+#: keys of the box mesher (:func:`mesolab.fem.box_mesh`) that have defaults
+MESHER_KEYS = ("scheme", "distortion", "seed")
 
 
 def check_mesh_source(table, name: str, file_key: str) -> None:
     """InputError unless the table ``[name]`` gives either a mesh file (``file_key``) or
     all of the box keys (:data:`BOX_KEYS`), not both (``mesolab fem``'s ``[mesh]``,
-    ``mesolab couple``'s ``[solid]``)."""
+    ``mesolab couple``'s ``[solid]``). The box mesher's own keys with defaults
+    (:data:`MESHER_KEYS`) are refused with a file too: nothing would read them."""
     file = getattr(table, file_key)
     given = [key for key in BOX_KEYS if getattr(table, key) is not None]
+    given += [key for key in MESHER_KEYS
+              if key in table.model_fields_set and key in type(table).model_fields]
     if file is not None and given:
         raise InputError(f"{name}.{given[0]} does not apply with {name}.{file_key} (the file "
                          f"gives the mesh; got {getattr(table, given[0])!r})")
