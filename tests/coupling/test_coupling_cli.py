@@ -188,6 +188,9 @@ def test_a_mesh_file_beside_the_scenario_gives_the_box_run(tmp_path, monkeypatch
 
 @pytest.mark.parametrize("change, message", [
     ({"solid.mesh": "block.vtu"}, r"^solid.length does not apply with solid.mesh"),
+    ({"solid.mesh": "block.vtu", "solid.length": None, "solid.width": None,
+      "solid.height": None, "solid.divisions": None, "solid.scheme": "five"},
+     r"^solid.scheme does not apply with solid.mesh"),
     ({"solid.length": None}, r"^solid.length is required \(or give solid.mesh\)"),
     ({"solid.mesh": "missing.msh", "solid.length": None, "solid.width": None,
       "solid.height": None, "solid.divisions": None}, r"^solid.mesh 'missing.msh' does not"),
@@ -221,3 +224,68 @@ def test_a_single_balls_large_overlap_is_reported_without_a_warning(tmp_path):
     assert cli_main([str(path), "--out", str(out), "--quiet"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert 0.2 < summary["largest_overlap"] < 0.3 and "warnings" not in summary
+
+
+def impact_summary(tmp_path, capsys, name, **changes):
+    """Run one ball onto the stiff, heavy block of the rigid limit (E and rho 1e3 times
+    the soft block's), held at its base; return the summary and the printed line."""
+    table = data(**{"solid.young_modulus": 1e10, "solid.density": 1e6,
+                    "solid.support": "base", "spheres.positions": [[0.0105, 0.0095, 0.0125]],
+                    "run.record_every": 1, "run.snapshots": 0, **changes})
+    path = tmp_path / f"{name}.toml"
+    # JSON spells these tables' numbers, lists, strings and booleans as TOML does
+    path.write_text("".join(f"[{title}]\n" + "".join(f"{key} = {json.dumps(value)}\n"
+                                                     for key, value in rows.items())
+                            for title, rows in table.items()))
+    capsys.readouterr()
+    assert cli_main([str(path), "--out", str(tmp_path / name)]) == 0
+    summary = json.loads((tmp_path / name / "summary.json").read_text())
+    return summary, capsys.readouterr().out
+
+
+def test_impact_under_gravity_measures_the_rebound_not_the_flight(tmp_path, capsys):
+    # undamped on a held, near-rigid block the ball leaves as fast as it came: gravity
+    # slowing its flights before and after the contact is no loss, and its work no
+    # energy error (before: restitution 0.968 and energy error 0.062 on the soft block;
+    # here the rigid block gave 0.97 and 0.07), and a held base takes momentum through
+    # its reaction (before: a momentum error of 2)
+    summary, _ = impact_summary(tmp_path, capsys, "gravity",
+                                **{"contact.damping_ratio": 0.0, "test.gravity": 9.81})
+    assert summary["restitution"] == pytest.approx(1.0, abs=1e-3)
+    assert summary["energy_error"] < 1e-3
+    assert summary["momentum_error"] is None
+
+
+def test_impact_rigid_references_follow_the_damping_and_the_dashpot(tmp_path, capsys):
+    # the rigid-limit values must be what the near-rigid block gives: the damped half
+    # period, and the pushing-only restitution of a dashpot that cannot pull (before:
+    # pi sqrt(m / K_n) and exp(-zeta pi / sqrt(1 - zeta^2)) whatever the law)
+    from dem_reference import pushing_only_restitution
+
+    from mesolab.coupling.runner import rigid_rebound
+
+    assert rigid_rebound(0.2, False)[1] == pytest.approx(pushing_only_restitution(0.2),
+                                                         rel=1e-9)
+    for pulls in (True, False):
+        summary, _ = impact_summary(tmp_path, capsys, f"pulls{pulls}",
+                                    **{"contact.damping_ratio": 0.2,
+                                       "contact.dashpot_pulls": pulls})
+        assert summary["restitution"] == pytest.approx(summary["rigid_restitution"],
+                                                       rel=0.01)
+        assert summary["contact_duration"] == pytest.approx(
+            summary["rigid_contact_duration"], rel=0.01)
+    assert summary["rigid_restitution"] == pytest.approx(pushing_only_restitution(0.2),
+                                                         rel=1e-9)
+
+
+def test_impact_without_initial_speed_reports_what_it_can(tmp_path, capsys):
+    # a ball dropped from rest, undamped: no initial speed, which printed a traceback
+    # (TypeError formatting None) after the run had written its results; its energy is
+    # measured against the kinetic energy it gains, and it rebounds as fast as it fell
+    summary, line = impact_summary(tmp_path, capsys, "dropped",
+                                   **{"spheres.velocity": [0.0, 0.0, 0.0],
+                                      "contact.damping_ratio": 0.0,
+                                      "test.gravity": 9.81, "test.duration": 0.02})
+    assert summary["energy_error"] < 1e-3 and "energy error 0.000" in line
+    assert summary["contact_steps"] > 0
+    assert summary["restitution"] == pytest.approx(1.0, abs=0.01)

@@ -49,9 +49,12 @@ def run(args: argparse.Namespace) -> int:
                                resume=bool(args.resume), overwrite=bool(args.overwrite))
     if not quiet(args):
         if summary["test"] == "impact":
-            extra = (f"restitution {summary['restitution']:.4g}, contact "
-                     f"{summary['contact_duration']:.4g} s, energy error "
-                     f"{summary['energy_error']:.2g}")
+            # None where it cannot be measured (no contact, no initial speed or energy)
+            restitution, error = (("n/a" if summary[key] is None else f"{summary[key]:{spec}}")
+                                  for key, spec in (("restitution", ".4g"),
+                                                    ("energy_error", ".2g")))
+            extra = (f"restitution {restitution}, contact "
+                     f"{summary['contact_duration']:.4g} s, energy error {error}")
         else:
             extra = (f"column force {summary['force_ratio']:.4f} x the weight, mid-third "
                      f"strain {summary['strain_ratio']:.4f} x F/(EA)")

@@ -253,13 +253,24 @@ class EnergyProbe(Engine):
     so the energy is that of one instant. It measures every ``every`` steps (when the
     step about to end is a multiple of ``every``) and counts each step in which a surface
     contact carried force (``contact_steps``, ``first_contact``, ``last_contact``).
+
+    With ``gravity`` the total energy includes the potential ``-m g . (x - x_0)`` of
+    the spheres (``x_0``: ``reference_position``, default their positions when the probe
+    first measures) and, with ``solid_gravity``, ``-m g . u`` of the solid's nodes, so an
+    undamped run under gravity keeps its total: without it the energy error reported
+    the work of gravity.
     """
 
-    def __init__(self, contact: SurfaceContact, every: int = 1):
+    def __init__(self, contact: SurfaceContact, every: int = 1, gravity=(0.0, 0.0, 0.0),
+                 solid_gravity: bool = False, reference_position=None):
         if int(every) != every or every < 1:
             raise InputError(f"EnergyProbe.every must be an integer >= 1 (got {every!r})")
         self.contact = contact
         self.every = int(every)
+        self.gravity = np.asarray(gravity, np.float64).reshape(3)
+        self.solid_gravity = bool(solid_gravity)
+        self.reference_position = (None if reference_position is None else
+                                   np.array(reference_position, np.float64).reshape(-1, 3))
         self.last: dict | None = None
         self.counters = np.array([0, -1, -1], np.int64)  # steps in contact, first, last
 
@@ -281,11 +292,27 @@ class EnergyProbe(Engine):
         springs = float(_kernels.contact_energy(surface.overlap, self.contact.normal_stiffness))
         momentum = (np.einsum("n,ni->i", spheres.mass, velocity)
                     + np.einsum("n,ni->i", solid.mass, nodes))
+        potential = self.potential_energy(state)
         return {"time": simulation.time, "sphere_velocity": velocity.mean(axis=0),
                 "contact_force": self.contact.total_force(state), "momentum": momentum,
                 "sphere_kinetic": sphere_kinetic, "solid_kinetic": solid_kinetic,
                 "strain_energy": strain, "contact_energy": springs,
-                "total_energy": sphere_kinetic + solid_kinetic + strain + springs}
+                "potential_energy": potential,
+                "total_energy": sphere_kinetic + solid_kinetic + strain + springs + potential}
+
+    def potential_energy(self, state: CoupledState) -> float:
+        """Potential of gravity [J] relative to the reference positions (0 without
+        gravity)."""
+        if not np.any(self.gravity != 0):
+            return 0.0
+        spheres = state.spheres
+        if self.reference_position is None:
+            self.reference_position = spheres.position.copy()
+        lift = (spheres.position - self.reference_position) @ self.gravity
+        potential = -float(spheres.mass @ lift)
+        if self.solid_gravity:
+            potential -= float(state.solid.mass @ (state.solid.displacement @ self.gravity))
+        return potential
 
     def apply(self, state: CoupledState, simulation) -> None:
         if np.any(state.surface.overlap > 0.0):
@@ -297,11 +324,16 @@ class EnergyProbe(Engine):
             self.last = self.measure(state, simulation)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"counters": self.counters.copy()}
+        arrays = {"counters": self.counters.copy()}
+        if self.reference_position is not None:
+            arrays["reference_position"] = self.reference_position.copy()
+        return arrays
 
     def restore(self, arrays: dict[str, np.ndarray]) -> None:
         if "counters" in arrays:
             self.counters = np.array(arrays["counters"], np.int64)
+        if "reference_position" in arrays:
+            self.reference_position = np.array(arrays["reference_position"], np.float64)
 
 
 def coupled_engines(contact: SurfaceContact, law: dem.ContactLaw | None = None,

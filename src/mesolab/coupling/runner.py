@@ -172,7 +172,11 @@ def prepare(scenario: Scenario) -> Prepared:
         held = np.zeros((solid.nodes, 3), bool)
         held[np.abs(solid.initial_position[:, 2] - lowest) <= 1e-9 * size] = True
         supports = PrescribedMotion(held, np.zeros((solid.nodes, 3)))
-    probe = EnergyProbe(contact)
+    # the potential of the spheres' weight (and the column's, solid_gravity) from the
+    # start: the energy is then conserved under gravity too
+    probe = EnergyProbe(contact, gravity=gravity,
+                        solid_gravity=getattr(scenario.test, "solid_gravity", False),
+                        reference_position=spheres.position)
     engines = coupled_engines(contact, law, dem_margin=margin, gravity=gravity,
                               sphere_damping=sphere_damping, solid_damping=solid_damping,
                               supports=supports,
@@ -250,6 +254,31 @@ def write_snapshots(out: Path, state: CoupledState, step: int) -> list[str]:
     return names
 
 
+def rigid_rebound(damping_ratio: float, dashpot_pulls: bool = True) -> tuple[float, float]:
+    """Overlap duration (in units of ``1 / omega``, ``omega = sqrt(K_n / m)``) and
+    restitution of a sphere's linear spring-dashpot contact with a rigid, immovable
+    surface.
+
+    With a dashpot that pulls, the overlap returns to zero after half the damped
+    period, ``pi / omega_d`` with ``omega_d = sqrt(1 - zeta^2)``; restitution
+    ``exp(-zeta pi / omega_d)``. A contact that only pushes lets go earlier, when the
+    force ``x + 2 zeta x'`` would turn to a pull: with ``x = e^(-zeta t) sin(omega_d t)
+    / omega_d`` at ``tan(omega_d t) = -2 zeta omega_d / (1 - 2 zeta^2)``, and the
+    sphere leaves with ``x'`` then (Schwager and Pöschel 2007; the closed form equals the
+    ODE's numerical solution to 1e-12, ``tests/dem/dem_reference.py``); the overlap,
+    which the run's ``contact_duration`` counts, then closes at that speed.
+    """
+    damped = math.sqrt(1.0 - damping_ratio**2)
+    if dashpot_pulls:
+        return math.pi / damped, math.exp(-damping_ratio * math.pi / damped)
+    angle = math.atan2(2.0 * damping_ratio * damped, -(1.0 - 2.0 * damping_ratio**2))
+    release = angle / damped
+    decay = math.exp(-damping_ratio * release)
+    overlap = decay * math.sin(angle) / damped
+    speed = decay * (math.cos(angle) - damping_ratio / damped * math.sin(angle))   # < 0
+    return release + overlap / -speed, -speed
+
+
 def summarise(scenario: Scenario, prepared: Prepared, curve: np.ndarray) -> dict:
     """The test's results (restitution, contact duration, errors; load balance)."""
     simulation = prepared.simulation
@@ -257,30 +286,51 @@ def summarise(scenario: Scenario, prepared: Prepared, curve: np.ndarray) -> dict
     spheres = state.spheres
     if prepared.thirds is None:
         zeta = scenario.contact.damping_ratio
-        initial = np.asarray(scenario.spheres.velocity, np.float64)
-        speed = float(np.linalg.norm(initial))
-        final = curve[-1, 2:5]
-        momentum = curve[:, 8:11]
-        reference = float(np.linalg.norm(momentum[0]))
-        energy = curve[:, 15]
+        gravity = np.array([0.0, 0.0, -scenario.test.gravity])
         counters = prepared.probe.counters
+        touched = counters[0] > 0
+        dt = simulation.time_step
+        # restitution from the velocities at the contact's start and end: gravity acts
+        # on the flights before and after it (exactly so in the leapfrog), which would
+        # otherwise count in the ratio; without gravity these are the initial and
+        # final velocities
+        initial = (np.asarray(scenario.spheres.velocity, np.float64)
+                   + gravity * counters[1] * dt)
+        speed = float(np.linalg.norm(initial))
+        final = curve[-1, 2:5] - gravity * (curve[-1, 1] - (counters[2] + 0.5) * dt)
+        # the errors start from the second row, the first step's own: the first row is
+        # taken before any force exists, so its synchronised velocities lack the first
+        # half kick of the weight (without gravity the two rows are the same)
+        start = min(1, len(curve) - 1)
+        momentum = curve[start:, 8:11]
+        # gravity's impulse on the spheres is no error (the impact's solid has no weight)
+        momentum = momentum - np.outer(curve[start:, 1] - curve[start, 1],
+                                       float(spheres.mass.sum()) * gravity)
+        reference = float(np.linalg.norm(momentum[0]))
+        energy = curve[start:, 15]
+        # relative to the initial energy, or under gravity to the most kinetic energy the
+        # spheres had (a ball dropped from rest starts with none)
+        scale = max(float(energy[0]), float(curve[start:, 11].max()))
         mass, block = float(spheres.mass[0]), float(state.solid.mass.sum())
+        duration, rigid = rigid_rebound(zeta, scenario.contact.dashpot_pulls)
         result = {
-            "restitution": float(-final @ initial / speed**2) if speed > 0 else None,
+            "restitution": float(-final @ initial / speed**2) if speed > 0 and touched
+            else None,
             "contact_duration": float(counters[0] * simulation.time_step),
             "contact_steps": int(counters[0]),
-            "rigid_contact_duration": math.pi * math.sqrt(
+            "rigid_contact_duration": duration * math.sqrt(
                 float(spheres.mass[0]) / scenario.contact.normal_stiffness),
-            "rigid_restitution": math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta**2)),
+            "rigid_restitution": rigid,
             # a free block: two rigid bodies, v' = (e M - m) / (m + M) v (one sphere)
             "two_body_restitution": (
-                (math.exp(-zeta * math.pi / math.sqrt(1.0 - zeta**2)) * block - mass)
-                / (mass + block) if scenario.solid.support == "free"
+                (rigid * block - mass) / (mass + block) if scenario.solid.support == "free"
                 and spheres.count == 1 else None),
+            # a held base takes momentum through its reaction: no conservation to check
             "momentum_error": (float(np.abs(momentum - momentum[0]).max() / reference)
-                               if reference > 0 else None),
-            "energy_error": float(np.abs(energy - energy[0]).max() / energy[0])
-            if energy[0] > 0 else None,
+                               if reference > 0 and scenario.solid.support == "free"
+                               else None),
+            "energy_error": float(np.abs(energy - energy[0]).max() / scale)
+            if scale > 0 else None,
             "rebound_kinetic_fraction": float(curve[-1, 11] / curve[0, 11])
             if curve[0, 11] > 0 else None,
             "solid_energy_fraction": float((curve[-1, 12] + curve[-1, 13]) / curve[0, 11])
