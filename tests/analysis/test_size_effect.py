@@ -63,3 +63,25 @@ def test_transitional_size_through_two_points_recovers_eq_3_6():
     assert transitional_size(sizes, (5e6, 2e6)) == 0.0
     with pytest.raises(InputError, match="sizes must increase"):
         transitional_size((0.16, 0.08), strengths)
+
+
+@pytest.mark.parametrize("exponent", [-0.5, -0.6, -1.0])
+def test_lefm_rate_or_steeper_is_refused_not_fitted_to_absurd_values(exponent):
+    """sigma_N ~ D^exponent with exponent <= -1/2 has no finite D0 > 0 in Eq. 3.6.
+
+    Before the check the fit returned B f_t = 5.5e8 Pa with D0 = 1e-7 m for D^-1 data,
+    or a bare "maxfev" message for D^-1/2.
+    """
+    sizes = np.array([0.05, 0.1, 0.2, 0.4, 0.8])
+    strength = 1e6 * (sizes / 0.05) ** exponent
+    with pytest.raises(InputError, match=r"LEFM's asymptote .*B f_t sqrt\(D0\)"):
+        fit_size_effect(sizes, strength)
+
+
+def test_small_but_resolved_d0_is_still_fitted():
+    # D / D0 = 500 to 8000: near LEFM, yet exact data still fix D0 (above LEFM_LIMIT)
+    sizes = np.array([0.05, 0.1, 0.2, 0.4, 0.8])
+    strength = size_effect_law(sizes, 3e6, 1e-4)
+    fit = fit_size_effect(sizes, strength)
+    assert fit.d0 == pytest.approx(1e-4, rel=1e-6)
+    assert fit.b_ft == pytest.approx(3e6, rel=1e-6)

@@ -20,6 +20,11 @@ from scipy.optimize import OptimizeWarning, curve_fit
 
 from mesolab.errors import InputError
 
+#: A fitted D0 below this fraction of the smallest size puts every specimen at
+#: D / D0 > 1000, on LEFM's asymptote sigma_N = B f_t sqrt(D0 / D) to within 0.05 %:
+#: there only the product B f_t sqrt(D0) is determined, not B f_t and D0 apart.
+LEFM_LIMIT = 1e-3
+
 
 @dataclass(frozen=True)
 class SizeEffectFit:
@@ -75,8 +80,10 @@ def fit_size_effect(size: Sequence[float], strength: Sequence[float],
     Raises
     ------
     InputError
-        Fewer than 3 distinct sizes, non-positive or non-finite values, or a data set
-        that does not fall with size (then D0 is not defined).
+        Fewer than 3 distinct sizes, non-positive or non-finite values, a data set
+        that does not fall with size (then D0 is not defined), or one that falls as fast
+        as LEFM's D^-1/2 or faster (then the fit runs to D0 -> 0, B f_t -> infinity:
+        a fitted D0 below ``LEFM_LIMIT`` times the smallest size).
     """
     size = np.asarray(size, dtype=np.float64).ravel()
     strength = np.asarray(strength, dtype=np.float64).ravel()
@@ -114,10 +121,17 @@ def fit_size_effect(size: Sequence[float], strength: Sequence[float],
                 p0=(guess[0] / stress_scale, guess[1] / size_scale), method="lm",
                 maxfev=10000)
     except RuntimeError as error:
-        raise InputError(f"size-effect fit did not converge: {error}") from None
-    errors = np.sqrt(np.clip(np.diag(covariance), 0.0, np.inf))
+        if _loglog_slope(size, strength) > -0.5:
+            raise InputError(f"size-effect fit did not converge: {error}") from None
+        # data at or past LEFM's slope: the fit wanders towards D0 -> 0, B f_t -> inf
+        raise _lefm_error(size, strength) from None
     b_ft = float(parameters[0] * stress_scale)
     d0 = float(abs(parameters[1]) * size_scale)
+    if d0 < LEFM_LIMIT * size.min():
+        # converged onto the LEFM limit: B f_t and D0 are arbitrary (measured: 6e8 Pa and
+        # 5e-8 m for sigma_N ~ D^-1/2 data), so no values are reported
+        raise _lefm_error(size, strength)
+    errors = np.sqrt(np.clip(np.diag(covariance), 0.0, np.inf))
     b_ft_error = float(errors[0] * stress_scale)
     d0_error = float(errors[1] * size_scale)
     residual = strength - size_effect_law(size, b_ft, d0)
@@ -125,6 +139,23 @@ def fit_size_effect(size: Sequence[float], strength: Sequence[float],
     b_error = None if tensile_strength is None else b_ft_error / tensile_strength
     return SizeEffectFit(b_ft, b_ft_error, d0, d0_error, b, b_error,
                          float(np.sqrt(np.mean(residual**2))))
+
+
+def _loglog_slope(size: np.ndarray, strength: np.ndarray) -> float:
+    """Least-squares slope of log sigma_N against log D (Eq. 3.6: always > -1/2)."""
+    return float(np.polyfit(np.log(size), np.log(strength), 1)[0])
+
+
+def _lefm_error(size: np.ndarray, strength: np.ndarray) -> InputError:
+    """The error for strengths on (or steeper than) LEFM's D^-1/2 asymptote."""
+    # least-squares K of sigma_N = K D^-1/2, the only constant such data determine
+    constant = float(np.sum(strength / np.sqrt(size)) / np.sum(1.0 / size))
+    return InputError(
+        f"strengths lie on LEFM's asymptote sigma_N ~ D^-1/2 or below it (log-log slope "
+        f"{_loglog_slope(size, strength):.3f}; Eq. 3.6 is never steeper than -1/2): the fit "
+        f"runs to D0 -> 0 and B f_t -> infinity, only B f_t sqrt(D0) = {constant:.4g} "
+        f"(strength units x sqrt(size units)) is determined; smaller specimens are needed "
+        f"to resolve D0")
 
 
 def transitional_size(sizes: tuple[float, float], strengths: tuple[float, float]) -> float:
