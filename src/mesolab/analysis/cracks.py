@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mesolab.errors import InputError
+
 #: broken beams whose centres are closer than this (in cells g) belong to one crack
 CRACK_LINK = 1.2
 #: a crack starts at a notch when one of its beams lies this close (in g) to the tip
@@ -19,13 +21,44 @@ CURVE_MIN_REACH = 6.0
 CURVE_MIN_BEAMS = 5
 
 
+def last_snapshot(out: Path) -> Path:
+    """The ``lattice_<step>.vtu`` of the highest step in a run folder.
+
+    By step number, not by name: the runner pads the step to six digits, so from step
+    1 000 000 on the names no longer sort in step order.
+
+    Parameters
+    ----------
+    out : Path
+        Run folder.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        When the folder holds no snapshot (not a lattice run's folder).
+    """
+    steps = {}
+    for path in Path(out).glob("lattice_*.vtu"):
+        digits = path.stem.removeprefix("lattice_")
+        if digits.isdigit():
+            steps[int(digits)] = path
+    if not steps:
+        raise InputError(f"no lattice_<step>.vtu snapshot in {str(out)!r}: crack paths are "
+                         f"read from a lattice run's last snapshot")
+    return steps[max(steps)]
+
+
 def crack_spread(out: Path, side: float, notch_depth: float, cell: float) -> dict:
     """Path of the two macro-cracks from the notch tips of a Nooru-Mohamed run (Fig. 5.11).
 
     Read from the run's last snapshot (``lattice_*.vtu``: initial node positions and the
-    broken flags). Broken beams that share a node form a cluster (a crack through a
-    triangle lattice cuts two edges of each triangle it crosses, and they share a node);
-    the macro-cracks are the clusters that reach within 2 ``cell`` of a notch tip, so
+    broken flags). Broken beams whose centres lie within ``CRACK_LINK`` cells of each
+    other form a cluster (single linkage: a truss-like lattice breaks beams that need
+    not share a node); the macro-cracks are the clusters that reach within 2 ``cell`` of a notch tip, so
     scattered damage and cracks that do not start at a notch (Fig. 5.11 d) are left out
     and counted. A macro-crack beam left of mid-width belongs to the left notch's crack,
     the others to the right's. For each crack the offset o of a beam centre from the
@@ -69,7 +102,7 @@ def crack_spread(out: Path, side: float, notch_depth: float, cell: float) -> dic
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    mesh = meshio.read(sorted(Path(out).glob("lattice_*.vtu"))[-1])
+    mesh = meshio.read(last_snapshot(out))
     initial = (mesh.points - mesh.point_data["displacement"])[:, :2]
     ends = mesh.cells[0].data
     broken = np.flatnonzero(mesh.cell_data["broken"][0] != 0)
