@@ -111,3 +111,14 @@ def test_d_min_at_the_curves_top_names_the_top_not_the_capped_d_max():
                             d_min=0.008, d_max=0.016)
     assert str(error.value) == ("d_min must be < the grading's top size 0.008 m, which "
                                 "caps d_max = 0.016 m (got 0.008)")
+
+
+def test_truncation_where_nothing_passes_is_one_input_error():
+    # before: ZeroDivisionError from rescaling a 0 % top to 100 %
+    table = [(0.001, 0.0), (0.002, 0.0), (0.004, 100.0)]
+    with pytest.raises(InputError, match=r"d_max must exceed 0\.002 m, the largest sieve "
+                                         r"that passes 0 %"):
+        make_grading(table, d_max=0.0015)
+    curve = make_grading(table, d_max=0.003)
+    assert curve(0.003) == pytest.approx(100.0)
+    assert curve(0.002) == 0.0

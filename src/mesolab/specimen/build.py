@@ -38,7 +38,9 @@ class Notch(Strict):
     perpendicular to that face and is ``width`` m wide, centred on the anchor, along
     ``width_axis`` (default: 2D the other in-plane axis; 3D z for notches on x or y
     faces and x for notches on z faces). In 3D it runs through the whole specimen along
-    the remaining axis unless ``length`` (m, centred on the anchor) is given.
+    the remaining axis unless ``length`` (m, centred on the anchor, inside the
+    specimen) is given. ``z`` and ``length`` are 3D keys: given in 2D they raise
+    :class:`~mesolab.errors.InputError` when the specimen is built.
     """
 
     x: float = 0.0
@@ -123,6 +125,13 @@ def notch_box(notch: Notch, index: int, size) -> tuple[np.ndarray, np.ndarray]:
     anchor = np.array([notch.x, notch.y] + ([notch.z if notch.z is not None else 0.0]
                                             if dimension == 3 else []))
     key = f"specimen.notches[{index}]"
+    if dimension == 2:
+        # a 2D notch runs through the (virtual) thickness: these keys would do nothing
+        extra = [name for name in ("z", "length") if getattr(notch, name) is not None]
+        if extra:
+            raise InputError(f"{key}: {' and '.join(extra)} apply to 3D specimens only "
+                             f"(got {', '.join(f'{n} = {getattr(notch, n)}' for n in extra)} "
+                             f"for a 2D specimen)")
     scale = 1e-9 * float(size.max())
     on_face = [(k, side) for k in range(dimension) for side in (0, 1)
                if abs(anchor[k] - side * size[k]) <= scale]
@@ -158,6 +167,11 @@ def notch_box(notch: Notch, index: int, size) -> tuple[np.ndarray, np.ndarray]:
         third = 3 - normal - across
         lower[third] = anchor[third] - notch.length / 2
         upper[third] = anchor[third] + notch.length / 2
+        if lower[third] < -scale or upper[third] > size[third] + scale:
+            # clipped silently, the notch would be shorter than asked
+            raise InputError(f"{key} of length {notch.length} m at {anchor[third]} m "
+                             f"sticks out of the specimen along {names[third]} "
+                             f"(side {size[third]} m)")
     return lower, upper
 
 

@@ -208,6 +208,10 @@ def make_grading(grading: str | Sequence[Sequence[float]], d_max: float | None =
             raise InputError(f"d_max must exceed the smallest sieve {sizes[0]} m "
                              f"(got {d_max})")
         top = float(grading_curve(d_max))
+        if not top > 0:
+            # nothing passes d_max: no curve is left to rescale to 100 %
+            raise InputError(f"d_max must exceed {sizes[passing <= 0][-1]} m, the largest "
+                             f"sieve that passes 0 % (got {d_max})")
         keep = sizes < d_max
         sizes = np.append(sizes[keep], d_max)
         passing = np.append(passing[keep], top) * (100.0 / top)
