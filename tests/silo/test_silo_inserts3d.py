@@ -137,7 +137,10 @@ def test_section_through_the_axis_is_the_2d_insert(insert):
     # with walls >= 2 cells (the 3D minimum) the 2D insert is drawn the same way
     insert = {**insert, "thickness": 2 * CELL}
     three = silo3d(insert)
-    two = build_silo(dimension=2, inserts=[insert], **geometry_for(insert))
+    # the 2D insert has no windows to choose: 3D-only keys are refused in 2D
+    flat = {key: value for key, value in insert.items()
+            if key not in ("openings", "holes_per_level")}
+    two = build_silo(dimension=2, inserts=[flat], **geometry_for(insert))
     middle = three.interior.shape[1] // 2
     assert three.coordinates()[1][0, middle, 0] == pytest.approx(0.0, abs=1e-12)
     np.testing.assert_array_equal(three.interior[:, middle, :], two.interior)

@@ -79,3 +79,21 @@ def test_kinematic_spreading_in_a_flat_bin():
     fit = analysis.kinematic_fit(automaton.flow, x, height, np.arange(20, 90, 5))
     assert fit["exponent"] == pytest.approx(0.5, abs=0.06)
     assert fit["diffusion_length"] == pytest.approx(automaton.rule.diffusion_length(), rel=0.1)
+
+
+def test_a_region_without_cells_has_no_moved_fraction():
+    """A flat bottom has no hopper wall: its moved fraction is None, not 0 (which would
+    read as a stagnant hopper wall); a silo with no near-wall region has no flow type."""
+    flat = build_silo(cell=0.004, width=0.09, height=0.1, outlet=0.012)
+    automaton = VoidAutomaton(flat, "B", RULE_B, seed=1)
+    automaton.advance(200)
+    measured = analysis.moved_fractions(automaton.flow, flat.region_masks())
+    assert measured["hopper_wall"] is None
+    assert 0 < measured["wall"] <= 1 and analysis.flow_type(measured) in ("mass", "funnel")
+    # an 89.9 degree hopper taller than the fill: a vertical tube of the outlet's width
+    tube = build_silo(cell=0.004, width=0.09, height=0.1, outlet=0.012, hopper_angle=89.9)
+    automaton = VoidAutomaton(tube, "B", RULE_B, seed=1)
+    automaton.advance(200)
+    measured = analysis.moved_fractions(automaton.flow, tube.region_masks())
+    assert measured["wall"] is None and measured["core"] > 0.9
+    assert analysis.flow_type(measured) == "undetermined"

@@ -11,15 +11,25 @@ import numpy as np
 MASS_FLOW_WALL_FRACTION = 0.8
 
 
-def moved_fractions(flow: np.ndarray, regions: dict[str, np.ndarray]) -> dict[str, float]:
-    """Fraction of each region's cells through which at least one particle moved."""
-    return {name: float(np.count_nonzero(flow[mask] > 0) / max(1, np.count_nonzero(mask)))
+def moved_fractions(flow: np.ndarray, regions: dict[str, np.ndarray]) -> dict[str, float | None]:
+    """Fraction of each region's cells through which at least one particle moved.
+
+    A region without cells (``hopper_wall`` of a flat-bottomed bin, ``wall`` of a silo
+    narrower than a third of its width) has no fraction: None, not 0, which would read
+    as a stagnant zone.
+    """
+    return {name: (float(np.count_nonzero(flow[mask] > 0) / np.count_nonzero(mask))
+                   if mask.any() else None)
             for name, mask in regions.items()}
 
 
-def flow_type(fractions: dict[str, float]) -> str:
-    """``"mass"`` when the near-wall fill moved (fraction >= 0.8), else ``"funnel"``."""
-    return "mass" if fractions.get("wall", 0.0) >= MASS_FLOW_WALL_FRACTION else "funnel"
+def flow_type(fractions: dict[str, float | None]) -> str:
+    """``"mass"`` when the near-wall fill moved (fraction >= 0.8), else ``"funnel"``;
+    ``"undetermined"`` when the silo has no near-wall region."""
+    wall = fractions.get("wall")
+    if wall is None:
+        return "undetermined"
+    return "mass" if wall >= MASS_FLOW_WALL_FRACTION else "funnel"
 
 
 def discharge_rate(steps: np.ndarray, discharged: np.ndarray, initial: int,

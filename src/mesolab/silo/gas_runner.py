@@ -26,11 +26,10 @@ DENSITY_BLACK = 1.5  # particles per site drawn black in density pictures
 class GasSetup:
     """A lattice gas with its geometry and set-up phase settings."""
 
-    def __init__(self, gas: LatticeGas, silo: SiloGrid, setup: str, fill_steps: int,
-                 settle_steps: int, feed: tuple | None, feed_rate: float,
-                 rest_steps: int = 0):
+    def __init__(self, gas: LatticeGas, silo: SiloGrid, setup: str, settle_steps: int,
+                 feed: tuple | None, feed_rate: float, rest_steps: int = 0):
         self.gas, self.silo, self.setup = gas, silo, setup
-        self.fill_steps, self.settle_steps = fill_steps, settle_steps
+        self.settle_steps = settle_steps
         self.feed, self.feed_rate = feed, feed_rate
         #: sandpile: the last steps of the run, without feed, in which the heap comes to rest
         self.rest_steps = rest_steps
@@ -50,7 +49,7 @@ def prepare_gas(scenario) -> GasSetup:
         gas = LatticeGas(kind, **arguments)
         gas.fill(silo.fill, density)
         settle = automaton.settle_steps if automaton.settle_steps is not None else 300
-        return GasSetup(gas, silo, "silo", 0, settle, None, 0.0)
+        return GasSetup(gas, silo, "silo", settle, None, 0.0)
     # sandpile and channel: a flat-bottomed box (no outlet)
     silo = build_silo(grid="hexagonal", cell=table.cell, width=table.width,
                       height=table.height, outlet=table.cell, headroom=0.0)
@@ -67,7 +66,7 @@ def prepare_gas(scenario) -> GasSetup:
         if resting >= total:
             raise InputError(f"automaton.settle_steps of a sandpile must be below the run's "
                              f"steps ({total}): the feed runs before them (got {resting})")
-        return GasSetup(gas, silo, "sandpile", 0, 0, feed, rate, rest_steps=resting)
+        return GasSetup(gas, silo, "sandpile", 0, feed, rate, rest_steps=resting)
     rows = np.flatnonzero(silo.interior.any(axis=1))
     band = kind[rows[0]:rows[-1] + 1]
     if band.shape[0] % 2:
@@ -80,7 +79,7 @@ def prepare_gas(scenario) -> GasSetup:
     gas.moving[fluid] = (rng.random(fluid.sum()) < 0.3) * (1 << 10)
     silo.interior = band == 0
     silo.fill = silo.interior
-    return GasSetup(gas, silo, "channel", 0, 0, None, 0.0)
+    return GasSetup(gas, silo, "channel", 0, None, 0.0)
 
 
 def _density_frame(gas: LatticeGas) -> np.ndarray:

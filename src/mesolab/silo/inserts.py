@@ -52,6 +52,36 @@ import numpy as np
 
 from mesolab.errors import InputError
 
+#: the keys each insert type reads (besides ``type``); any other key would be ignored
+INSERT_KEYS = {
+    "wedge": ("height", "width", "angle"),
+    "internal_hopper": ("height", "angle", "outlet", "width", "thickness"),
+    "tubes": ("angle", "length", "diameter", "thickness", "azimuth"),
+    "perforated_tube": ("diameter", "thickness", "top", "hole_size", "hole_spacing",
+                        "openings", "holes_per_level"),
+}
+
+
+def _check_keys(spec: dict, dimension: int) -> None:
+    """Refuse keys that this insert type (or a 2D silo) would silently ignore."""
+    kind = spec.get("type")
+    if kind not in INSERT_KEYS:
+        raise InputError("silo.inserts.type must be one of 'wedge', 'internal_hopper', "
+                         f"'tubes', 'perforated_tube' (got {kind!r})")
+    for key in spec:
+        if key != "type" and key not in INSERT_KEYS[kind]:
+            raise InputError(f"silo.inserts.{key} does not apply to a {kind} (it reads "
+                             f"{', '.join(INSERT_KEYS[kind])})")
+    if dimension == 2:
+        # in 2D the perforated tube is two walls with slots: there are no windows to count
+        for key in ("openings", "holes_per_level"):
+            if key in spec:
+                raise InputError(f"silo.inserts.{key} is for 3D silos only (got "
+                                 f"{spec[key]!r} in 2D)")
+    elif "holes_per_level" in spec and spec.get("openings", "rings") != "holes":
+        raise InputError("silo.inserts.holes_per_level needs openings = 'holes' (got "
+                         f"openings = {spec.get('openings', 'rings')!r})")
+
 
 def _positive(spec: dict, key: str, default=None) -> float:
     value = spec.get(key, default)
@@ -82,9 +112,12 @@ def apply_inserts(silo, inserts: list[dict]) -> None:
     Raises
     ------
     InputError
-        A missing or out-of-range parameter, an unknown ``type`` or ``openings``, or an
-        ``azimuth`` in 2D.
+        A missing or out-of-range parameter, an unknown ``type`` or ``openings``, a key
+        that the insert type does not read, or a 3D-only key (``azimuth``, ``openings``,
+        ``holes_per_level``) in 2D.
     """
+    for spec in inserts:
+        _check_keys(spec, silo.dimension)
     coords = silo.coordinates()
     height = coords[0]
     horizontal = np.max(np.abs(np.stack(coords[1:])), axis=0)

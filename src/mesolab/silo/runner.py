@@ -49,14 +49,39 @@ from mesolab.silo.voids import VoidAutomaton
 RESULT_FILES = ("summary.json", "discharge.csv", "flow_counts.npy", checkpoint.CHECKPOINT)
 
 
-def prepare(scenario: Scenario):
-    """Build everything the run needs (all input errors surface here, before writing)."""
-    if scenario.automaton.model == "lattice_gas":
-        from mesolab.silo.gas_runner import prepare_gas
+#: bytes per cell of a void-automaton run, roughly: the automaton's arrays (state,
+#: travel, flow, mobility, void list, claims, choices, priorities), the geometry masks
+#: and the run's occupancy sum; the build's coordinate arrays come on top for a moment
+BYTES_PER_CELL = 100
 
-        return prepare_gas(scenario)
-    silo = build_silo(**scenario.silo.geometry())
-    return VoidAutomaton(silo, layers=scenario.silo.layers, **scenario.automaton.void_arguments())
+
+def prepare(scenario: Scenario):
+    """Build everything the run needs (all input errors surface here, before writing).
+
+    A grid too large for the memory is an input error naming ``silo.cell``, not a
+    traceback: a finer 3D grid is a plausible thing to try.
+    """
+    try:
+        if scenario.automaton.model == "lattice_gas":
+            from mesolab.silo.gas_runner import prepare_gas
+
+            return prepare_gas(scenario)
+        silo = build_silo(**scenario.silo.geometry())
+        return VoidAutomaton(silo, layers=scenario.silo.layers,
+                             **scenario.automaton.void_arguments())
+    except MemoryError:
+        raise InputError(_too_large(scenario)) from None
+
+
+def _too_large(scenario: Scenario) -> str:
+    """The one-line message for a grid that does not fit in memory."""
+    table = scenario.silo
+    headroom = 0.1 * table.height if table.headroom is None else table.headroom
+    across = table.width / table.cell
+    cells = (table.height + headroom) / table.cell * across ** (table.dimension - 1)
+    return (f"silo.cell {table.cell!r} m gives about {cells:.3g} cells, which need about "
+            f"{cells * BYTES_PER_CELL / 1e9:.3g} GB, more memory than this machine has "
+            "free; use a larger cell")
 
 
 def grid_description(silo, extra: dict | None = None) -> dict:
@@ -69,6 +94,32 @@ def grid_description(silo, extra: dict | None = None) -> dict:
             "units": "m; origin is the centre of array element 0, x from the silo axis"}
     info.update(extra or {})
     return info
+
+
+def _stalled(automaton: VoidAutomaton, discharged: np.ndarray) -> bool:
+    """True when nothing more can leave: no void left to move, nothing discharged in the
+    chunk and no particle on the outlet for the next emptying.
+
+    The outlet check matters with ``outflow_interval`` > 1: a chunk shorter than the
+    interval may hold no emptying step while the refilled outlet still waits for one
+    (record_every = 1, interval 5: the run stopped with 14 of 832 particles inside).
+    """
+    waiting = np.count_nonzero(automaton.state.reshape(-1)[automaton.silo.outlet] > 0)
+    return discharged.sum() == 0 and automaton._count == 0 and waiting == 0
+
+
+def _record_interval(steps: int | None, initial: int, outlet_cells: int) -> int:
+    """Steps between ``discharge.csv`` rows: about 500 rows, at most every 50 steps.
+
+    A run ``until_empty`` has an unknown length, but an outlet cell passes at most one
+    particle per step, so it lasts at least ``initial / outlet_cells`` steps; recording
+    100 times in that bound keeps enough rows in the middle of the discharge for
+    :func:`analysis.discharge_rate` (a fixed 40 left a 600-step coarse silo with 6 rows
+    there, and its rate unmeasured).
+    """
+    if steps is not None:
+        return max(1, min(50, steps // 500))
+    return max(1, min(50, initial // (100 * max(outlet_cells, 1))))
 
 
 class _Frames:
@@ -108,7 +159,8 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
     run = scenario.run
     silo = automaton.silo
     total = run.steps if run.steps is not None else run.max_steps
-    record = run.record_every or max(1, min(50, (run.steps or 20000) // 500))
+    record = run.record_every or _record_interval(run.steps, automaton.initial,
+                                                  silo.outlet.size)
     snapshots = sorted(set(run.snapshots))
     hexagonal = silo.grid == "hexagonal"
     loop = {"fractions": [0.25, 0.5, 0.75] if not snapshots else [], "samples": 0,
@@ -174,8 +226,7 @@ def run_voids(automaton: VoidAutomaton, scenario: Scenario, out: Path, progress:
                     measured = analysis.moved_fractions(automaton.flow, silo.region_masks())
                     measured["discharged_fraction"] = automaton.discharged / automaton.initial
                     loop["measured"] = measured
-                if run.until_empty and (automaton.in_silo == 0 or (discharged.sum() == 0
-                                                                    and automaton._count == 0)):
+                if run.until_empty and (automaton.in_silo == 0 or _stalled(automaton, discharged)):
                     break
                 started = checkpoint.save_if_due(guard, loop, started, save)
         finally:
@@ -244,8 +295,24 @@ def finish(out: Path, summary: dict, updates: int, wall: float) -> None:
     write_json(out / "timing.json", {"wall_time_s": wall,
                                      "cell_updates_per_s": updates / wall if wall > 0 else None,
                                      "cell_updates": updates})
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, default=_jsonable))
+    # NaN is not JSON (RFC 8259; jq and JSON.parse reject it): an unmeasurable number,
+    # such as the rate of a run too short for the middle of the discharge, is null
+    text = json.dumps(_finite(summary), indent=2, default=_jsonable, allow_nan=False)
+    atomic_write_text(out / "summary.json", text)
     checkpoint.remove(out)
+
+
+def _finite(value):
+    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively."""
+    if isinstance(value, np.ndarray):
+        return _finite(value.tolist())
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
 
 
 def _jsonable(value):
@@ -264,8 +331,12 @@ def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: 
     then run, or with ``resume`` continue from the checkpoint, and write results."""
     prepared = prepare(scenario)
     checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
-    if scenario.automaton.model == "lattice_gas":
-        from mesolab.silo.gas_runner import run_gas
+    try:
+        if scenario.automaton.model == "lattice_gas":
+            from mesolab.silo.gas_runner import run_gas
 
-        return run_gas(prepared, scenario, out, progress, resume)
-    return run_voids(prepared, scenario, out, progress, resume)
+            return run_gas(prepared, scenario, out, progress, resume)
+        return run_voids(prepared, scenario, out, progress, resume)
+    except MemoryError:
+        # the run's own arrays (occupancy sums, frames) come after the automaton's
+        raise InputError(_too_large(scenario)) from None

@@ -82,8 +82,25 @@ class SiloTable(Strict):
 
 
 VOID_KEYS = ("rule", "probabilities", "disturbed", "outflow_interval", "dilatancy")
-GAS_KEYS = ("p", "q", "b", "k", "g", "h", "wall_model", "fill_steps", "settle_steps",
-            "fill_density", "feed_rate")
+GAS_KEYS = ("p", "q", "b", "k", "g", "h", "wall_model", "settle_steps", "fill_density",
+            "feed_rate")
+
+#: lattice-gas keys that only some set-ups read (:func:`mesolab.silo.gas_runner.prepare_gas`):
+#: the channel starts periodic and unsettled, the sandpile starts empty and is fed
+GAS_SETUP_KEYS = {"settle_steps": ("silo", "sandpile"), "fill_density": ("silo", "channel"),
+                  "feed_rate": ("sandpile",)}
+
+#: ``[silo]`` keys the lattice gas does not read, with the reason: it has no tracer
+#: layers, and its wall roughness is the automaton's ``b`` (Sect. A.4), not the void
+#: automaton's mobility ramp (Fig. A.16)
+GAS_IGNORED_SILO_KEYS = {"layers": "it draws density, not tracer layers",
+                         "rough_wall_width": "its wall roughness is automaton.b",
+                         "rough_wall_mobility": "its wall roughness is automaton.b"}
+
+#: ``[silo]`` keys of the silo geometry that the sandpile and channel set-ups (a flat
+#: box of ``width`` x ``height`` with no outlet) do not read; ``preset`` is not one of
+#: them: it gives the box its width and height
+BOX_IGNORED_SILO_KEYS = ("outlet", "hopper_angle", "headroom")
 
 
 class AutomatonTable(Strict):
@@ -105,7 +122,6 @@ class AutomatonTable(Strict):
     g: float | None = Fraction
     h: float | None = Fraction
     wall_model: Literal["stop", "random"] | None = None
-    fill_steps: int | None = Field(default=None, ge=0)
     settle_steps: int | None = Field(default=None, ge=0)
     fill_density: float | None = Field(default=None, gt=0, le=1)
     feed_rate: float | None = Field(default=None, gt=0)
@@ -172,6 +188,7 @@ def load(data: dict) -> Scenario:
     if automaton.model == "voids" and silo.setup != "silo":
         raise InputError(f"silo.setup {silo.setup!r} needs automaton.model = 'lattice_gas' "
                          "(got 'voids')")
+    _check_keys_are_read(data, silo, automaton, run)
     if automaton.model == "lattice_gas":
         if silo.dimension != 2:
             raise InputError(f"silo.dimension must be 2 for the lattice gas (got {silo.dimension})")
@@ -180,3 +197,44 @@ def load(data: dict) -> Scenario:
         if silo.inserts:
             raise InputError("silo.inserts are available with model = 'voids' only")
     return Scenario(silo=silo, automaton=automaton, run=run)
+
+
+def _check_keys_are_read(data: dict, silo: SiloTable, automaton: AutomatonTable,
+                         run: RunTable) -> None:
+    """Refuse keys that the chosen model, set-up or run length would silently ignore.
+
+    The checks use the keys written in the file (``data``), not the validated tables,
+    because presets and defaults fill values the user never gave.
+    """
+    given_silo = set(data["silo"] or {})
+    given_automaton = set(data["automaton"] or {})
+    given_run = set(data["run"] or {})
+    if automaton.model == "lattice_gas":
+        for key, reason in GAS_IGNORED_SILO_KEYS.items():
+            if key in given_silo:
+                raise InputError(f"silo.{key} does not apply to model 'lattice_gas' "
+                                 f"({reason})")
+        for key, setups in GAS_SETUP_KEYS.items():
+            if key in given_automaton and silo.setup not in setups:
+                raise InputError(f"automaton.{key} does not apply to silo.setup "
+                                 f"{silo.setup!r} (only {' or '.join(map(repr, setups))})")
+        if "measure_at" in given_run:
+            raise InputError("run.measure_at does not apply to model 'lattice_gas' (the "
+                             "flow type is measured by the void automaton only)")
+    if silo.setup != "silo":
+        for key in BOX_IGNORED_SILO_KEYS:
+            if key in given_silo:
+                raise InputError(f"silo.{key} does not apply to silo.setup {silo.setup!r} "
+                                 "(a flat box of width x height without outlet)")
+        if run.until_empty:
+            # nothing leaves a closed box or a periodic channel: it would run max_steps
+            raise InputError(f"run.until_empty does not apply to silo.setup {silo.setup!r} "
+                             "(nothing leaves it; give run.steps)")
+    if "max_steps" in given_run and not run.until_empty:
+        raise InputError(f"run.max_steps applies only with until_empty = true (got steps = "
+                         f"{run.steps} and max_steps = {run.max_steps})")
+    last = run.steps if run.steps is not None else run.max_steps
+    late = [step for step in run.snapshots if step > last]
+    if late:
+        raise InputError(f"run.snapshots must be steps <= {last}, the last step of the run "
+                         f"(got {late[0]})")
