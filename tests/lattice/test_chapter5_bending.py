@@ -108,6 +108,15 @@ def test_summary_stress_is_the_nominal_strength_and_the_last_line_the_force(bent
         1.5 * summary["peak_force"] * span / (thickness * depth**2))
     assert np.isnan(summary["young_modulus"]) and np.isnan(summary["strain_at_peak"])
     assert peak_words(summary).startswith(f"peak force {summary['peak_force'] / 1e3:.4g} kN")
+    # on disk the unmeasured values are null: NaN is not JSON (jq and JSON.parse refuse
+    # the whole file), which the file was before 2026-12-22
+
+    def refuse(constant):
+        raise ValueError(f"summary.json holds {constant}")
+
+    written = json.loads((out / "summary.json").read_text(), parse_constant=refuse)
+    assert written["young_modulus"] is None and written["strain_at_peak"] is None
+    assert written["peak_force"] == pytest.approx(summary["peak_force"])
 
 
 def test_crack_starts_at_the_notch(bent):

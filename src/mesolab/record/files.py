@@ -44,16 +44,35 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(temporary, path)
 
 
+def finite_or_none(value):
+    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively
+    through dicts, lists, tuples and arrays (arrays become lists).
+
+    NaN is not JSON (RFC 8259): Python reads it back, but jq, ``JSON.parse`` and other
+    strict readers refuse the whole file. An unmeasured number (the Young modulus of a
+    bending run, the rate of a discharge too short to measure) is written as null.
+    """
+    if isinstance(value, np.ndarray):
+        return finite_or_none(value.tolist())
+    if isinstance(value, dict):
+        return {key: finite_or_none(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(item) for item in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
 def write_json(path: Path, data: dict) -> None:
+    """Write ``data`` as strict JSON (non-finite numbers as null, :func:`finite_or_none`),
+    atomically."""
     def default(value):
         if isinstance(value, np.generic):
             return value.item()
-        if isinstance(value, np.ndarray):
-            return value.tolist()
         raise TypeError(f"cannot write {type(value).__name__} to JSON")
 
-    atomic_write_text(path, json.dumps(data, indent=2, default=default,
-                                       allow_nan=True) + "\n")
+    atomic_write_text(path, json.dumps(finite_or_none(data), indent=2, default=default,
+                                       allow_nan=False) + "\n")
 
 
 def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence]) -> None:

@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from mesolab.core import checkpoint
 from mesolab.errors import InputError
-from mesolab.record.files import atomic_write_text, write_json
+from mesolab.record.files import atomic_write_text, finite_or_none, write_json
 from mesolab.silo import analysis, render
 from mesolab.silo._kernels import occupancy_add
 from mesolab.silo.geometry import PAD, build_silo
@@ -297,22 +297,9 @@ def finish(out: Path, summary: dict, updates: int, wall: float) -> None:
                                      "cell_updates": updates})
     # NaN is not JSON (RFC 8259; jq and JSON.parse reject it): an unmeasurable number,
     # such as the rate of a run too short for the middle of the discharge, is null
-    text = json.dumps(_finite(summary), indent=2, default=_jsonable, allow_nan=False)
+    text = json.dumps(finite_or_none(summary), indent=2, default=_jsonable, allow_nan=False)
     atomic_write_text(out / "summary.json", text)
     checkpoint.remove(out)
-
-
-def _finite(value):
-    """``value`` with every non-finite float (NaN, inf) replaced by None, recursively."""
-    if isinstance(value, np.ndarray):
-        return _finite(value.tolist())
-    if isinstance(value, dict):
-        return {key: _finite(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(item) for item in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value) if np.isfinite(value) else None
-    return value
 
 
 def _jsonable(value):
