@@ -100,7 +100,10 @@ def run_scenario(data: dict, out: Path) -> dict:
     same = ((out / "scenario.toml").exists()
             and (out / "scenario.toml").read_text() == text)
     if _RESUME["active"] and same and (out / "summary.json").exists():
-        summary = json.loads((out / "summary.json").read_text())
+        # the file has null where the run returned NaN (an unmeasured number: strict
+        # JSON, mesolab.record.files.write_json); the cases compute with NaN
+        summary = {key: float("nan") if value is None else value
+                   for key, value in json.loads((out / "summary.json").read_text()).items()}
         _RESUME["reused"] += 1
     else:
         resume = _RESUME["active"] and same and (out / "checkpoint.npz").exists()
