@@ -138,7 +138,12 @@ def _set_threads(threads: int | None) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``mesolab`` command; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(argv)
+    try:
+        parser = build_parser(argv)      # imports the subcommand's module (seconds)
+    except KeyboardInterrupt:
+        print("\nmesolab: interrupted before the run started; nothing was written",
+              file=sys.stderr)
+        return 130
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
@@ -151,9 +156,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mesolab {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"\nmesolab {args.command}: interrupted; partial results and a checkpoint "
-              "are kept (use --resume to continue)", file=sys.stderr)
+        # said from what is on disk: an interruption during set-up, or a second signal
+        # before the first checkpoint, leaves no checkpoint to resume
+        from mesolab.core.checkpoint import interruption_note
+
+        note = interruption_note()
+        if note is None:
+            note = ("the results written so far stay in --out; dic keeps no checkpoint "
+                    "(run again with --overwrite)" if args.command == "dic"
+                    else "no results were written")
+        print(f"\nmesolab {args.command}: interrupted; {note}", file=sys.stderr)
         return 130
+    finally:
+        checkpoint = sys.modules.get("mesolab.core.checkpoint")
+        if checkpoint is not None:
+            checkpoint.forget_output()
 
 
 if __name__ == "__main__":  # pragma: no cover

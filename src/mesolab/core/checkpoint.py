@@ -8,7 +8,10 @@ from it ends with the same results as an uninterrupted one.
 Signals are deferred: SIGINT and SIGTERM set a flag that the run loop checks between
 chunks, where the state is consistent, so the checkpoint written on an interruption
 never holds a half-finished step. A second signal stops at once (the last periodic
-checkpoint stays valid; checkpoints are written to a temporary name and renamed).
+checkpoint stays valid; checkpoints are written to a temporary name and renamed), except
+while a checkpoint is being written, which it lets finish, and when it repeats the first
+signal within :data:`REPEAT_SECONDS`: ``timeout`` and a process-group kill deliver one
+SIGTERM twice, to the command and to its group, and that is one request, not two.
 """
 
 from __future__ import annotations
@@ -27,6 +30,11 @@ from mesolab.record.files import create_output_folder, save_npz
 CHECKPOINT = "checkpoint.npz"
 #: files whose presence means a folder holds (possibly partial) results of some run
 RESULT_FILES = ("summary.json", CHECKPOINT)
+#: a repeat of the first signal within this many seconds is the same request
+REPEAT_SECONDS = 1.0
+#: the result folder of the run in progress and its result files, set by
+#: :func:`prepare_output` (what the message on an interruption looks at)
+_ACTIVE: dict = {"out": None, "result_files": RESULT_FILES}
 
 
 class Interrupted(KeyboardInterrupt):
@@ -44,7 +52,11 @@ def save_if_due(guard, loop: dict, started: float, save) -> float:
         return started
     saving = time.perf_counter()
     loop["wall"] += saving - started
-    save()
+    guard.saving = True           # a signal now is held until the checkpoint is written
+    try:
+        save()
+    finally:
+        guard.saving = False
     guard.saved(saving)
     if guard.requested is not None:
         raise Interrupted()
@@ -79,6 +91,28 @@ def prepare_output(out: Path, resume: bool, overwrite: bool = False,
     create_output_folder(out)
     if overwrite:
         (out / CHECKPOINT).unlink(missing_ok=True)
+    _ACTIVE.update(out=out, result_files=tuple(result_files))
+
+
+def forget_output() -> None:
+    """Forget the folder :func:`prepare_output` recorded (a command has ended)."""
+    _ACTIVE.update(out=None, result_files=RESULT_FILES)
+
+
+def interruption_note() -> str | None:
+    """What an interrupted run leaves, for the one-line message on Ctrl-C / SIGTERM: a
+    checkpoint to resume only when ``checkpoint.npz`` is really in the result folder
+    (an interruption before the first checkpoint, or a second signal before it, leaves
+    none). ``None`` when no result folder was prepared (yet)."""
+    out = _ACTIVE["out"]
+    if out is None:
+        return None
+    if (out / CHECKPOINT).exists():
+        return f"partial results and a checkpoint are kept in {out} (use --resume to continue)"
+    partial = [name for name in _ACTIVE["result_files"] if (out / name).exists()]
+    again = " with --overwrite" if partial else ""
+    return (f"no checkpoint was written in {out} yet, so there is nothing to resume; run "
+            f"again{again} to start over")
 
 
 def scenario_echo(scenario) -> str:
@@ -90,7 +124,7 @@ def save(out: Path, arrays: dict, meta: dict) -> None:
     """Write ``checkpoint.npz`` atomically (temporary name, then rename)."""
     data = {f"a_{name}": np.asarray(value) for name, value in arrays.items()}
     data["meta"] = np.array(json.dumps(meta))
-    save_npz(Path(out) / CHECKPOINT, data)
+    save_npz(Path(out) / CHECKPOINT, data)   # a stopped write leaves no partial file
 
 
 def load(out: Path, scenario) -> tuple[dict, dict]:
@@ -140,20 +174,30 @@ class Guard:
     Use as a context manager around the run loop; call :meth:`due` between chunks. A
     first signal sets :attr:`requested`; the loop then saves and raises
     :class:`Interrupted`. Saving is spaced by ``seconds`` and by at least 20 times the
-    last save's duration, so checkpoints stay under 5 % of the run.
+    last save's duration, so checkpoints stay under 5 % of the run. A later signal stops
+    at once, but not while :attr:`saving` (the checkpoint is let finish) nor when it
+    repeats the first one within :data:`REPEAT_SECONDS` (``timeout`` sends SIGTERM to
+    the command and again to its process group).
     """
 
     def __init__(self, seconds: float):
         self.seconds = float(seconds)
         self.requested = None
+        self.saving = False
         self._previous = {}
         self._last = time.perf_counter()
         self._cost = 0.0
+        self._requested_at = 0.0
 
     def _handler(self, signum, frame):
-        if self.requested is not None:
-            raise Interrupted()              # second signal: stop now
-        self.requested = signum
+        now = time.perf_counter()
+        if self.requested is None:
+            self.requested, self._requested_at = signum, now
+            return
+        if self.saving or (signum == self.requested
+                           and now - self._requested_at < REPEAT_SECONDS):
+            return                           # the checkpoint is being written / a duplicate
+        raise Interrupted()                  # second signal: stop now
 
     def __enter__(self):
         for number in (signal.SIGINT, signal.SIGTERM):

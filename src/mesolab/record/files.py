@@ -87,7 +87,13 @@ def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence]) -> No
 
 
 def save_npz(path: Path, arrays: dict) -> None:
+    """Write ``arrays`` to ``path`` atomically; a failed or interrupted write (a second
+    Ctrl-C, a full disk) leaves the old file and no partial temporary one."""
     path = Path(path)
     temporary = path.with_name(f".{path.stem}.tmp.npz")
-    np.savez(temporary, **arrays)
-    os.replace(temporary, path)
+    try:
+        np.savez(temporary, **arrays)
+        os.replace(temporary, path)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
