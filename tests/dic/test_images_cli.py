@@ -183,6 +183,10 @@ def test_cli_rerun_is_refused_without_overwrite_and_leaves_no_earlier_results_wi
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert main(["dic", str(f / "ref.png"), str(f / "ref.png"), "--no-maps", "--overwrite",
                  *common]) == 0
+    # IC-GN reads neither thesis option: the summary records none
+    settings = json.loads((out / "summary.json").read_text())["settings"]
+    assert settings["method"] == "icgn"
+    assert settings["criterion"] is None and settings["interpolation"] is None
     assert sorted(p.name for p in out.iterdir()) == ["dic_001.csv", "dic_001.npz", "notes.txt",
                                                      "summary.json"]
     data = np.load(out / "dic_001.npz")

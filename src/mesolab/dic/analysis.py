@@ -75,9 +75,14 @@ class Settings:
         return 0.9 if self.method == "icgn" else 0.5
 
     def as_dict(self) -> dict:
+        """The settings as summary.json records them: ``criterion`` and
+        ``interpolation`` are null for IC-GN, which uses neither (ZNSSD, bicubic
+        B-spline)."""
         data = asdict(self)
         data["roi"] = list(self.roi) if self.roi is not None else None
         data["min_quality"] = self.quality_threshold
+        if self.method != "thesis":
+            data["criterion"] = data["interpolation"] = None
         return data
 
 
