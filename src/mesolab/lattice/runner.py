@@ -118,6 +118,7 @@ class LatticeRun(ForceTests):
         self.lattice = Lattice(self.state, self.materials, self.setup.boundary,
                                fracture=scenario.loading.fracture,
                                nonlocal_=scenario.nonlocal_)
+        self._check_nonlocal_reach()
         self.gauge = SpecimenGauge(self.lattice, self.setup)
         self.calibration = StressCalibration(scenario.loading.test, eps_min / 8.0,
                                              self.gauge.shear_norm)
@@ -127,6 +128,20 @@ class LatticeRun(ForceTests):
         self.sign = -1.0 if scenario.loading.test == "compression" else 1.0
         self._init_forces()
         self._check_strain_map()
+
+    def _check_nonlocal_reach(self) -> None:
+        """Refuse a ``[nonlocal]`` radius that reaches no other beam's centre: every
+        beam's mean would be its own strain, the local rule, silently."""
+        nonlocal_ = self.scenario.nonlocal_
+        if nonlocal_ is None:
+            return
+        neighbours = self.lattice.neighbours
+        if neighbours.beams > 1 and neighbours.indices.size <= neighbours.beams:
+            raise InputError(f"nonlocal.length {nonlocal_.length} m with radius_factor "
+                             f"{nonlocal_.radius_factor} reaches no other beam's centre "
+                             f"(cut-off {neighbours.radius:.3g} m, specimen.cell "
+                             f"{self.scenario.specimen.cell} m): the strain would stay "
+                             "local; give a longer nonlocal.length")
 
     # -- checkpoints ----------------------------------------------------------------
     def _echo(self) -> str:

@@ -212,6 +212,125 @@ def check_applicable(loading: LoadingConfig) -> None:
                              f"{loading.test!r})")
 
 
+#: [material] (and [phases.*]) keys that only 3D reads: 2D beams have no twist term
+MATERIAL_3D_KEYS = ("k_t",)
+#: [material] keys that only a run whose beams may break reads (loading.fracture)
+FRACTURE_KEYS = ("eps_max", "tau_max", "chi_max")
+#: [specimen] keys that only one mesh reads (mesolab.specimen.build.build_specimen)
+MESH_KEYS = {"r_max": "grid", "min_angle": "grid"}
+#: [output] keys that only surface strain maps read (output.strain_map_every > 0)
+STRAIN_MAP_KEYS = ("strain_map_spacing", "strain_map_subset", "strain_map_face",
+                   "strain_map_png")
+
+
+def _given_material_keys(data: dict, tables: dict) -> list[tuple[str, set]]:
+    """(prefix, keys the file gives) of every phase material: ``[material]``, or the
+    ``[phases.*]`` overrides (a preset's own values are not the user's to judge)."""
+    if "phases" in data:
+        return [(f"phases.{name}", set(data["phases"].get(name, {})))
+                for name in PHASE_NAMES]
+    return [("material", set(tables["material"].model_fields_set))]
+
+
+def check_keys(data: dict, tables: dict) -> None:
+    """Refuse keys of ``[specimen]``, ``[material]``, ``[phases.*]``, ``[aggregates]``,
+    ``[nonlocal]`` and ``[output]`` that the scenario would accept and never read, and
+    values of one table that another makes meaningless; one line naming the key.
+
+    Judged on the keys the file gives (``model_fields_set``), before the bending and
+    Nooru-Mohamed specimens are derived (:func:`mesolab.loading.geometry.derive_specimen`
+    sets every key of the table it rebuilds).
+    """
+    specimen, loading, output = tables["specimen"], tables["loading"], tables["output"]
+    given = specimen.model_fields_set
+    for key, mesh in MESH_KEYS.items():
+        if key in given and specimen.mesh != mesh:
+            raise InputError(f"specimen.{key} applies only to specimen.mesh = {mesh!r} "
+                             f"(got mesh {specimen.mesh!r})")
+    if "seed" in given and specimen.irregularity == 0:
+        raise InputError(f"specimen.seed has no effect with specimen.irregularity = 0, a "
+                         f"regular grid (got seed {specimen.seed}); give irregularity > 0 "
+                         "or leave seed out")
+    rotation = specimen.rotation
+    if rotation is not None:
+        axis = [float(v) for v in rotation.axis]
+        if specimen.dimension == 2 and "axis" in rotation.model_fields_set \
+                and not (axis[0] == axis[1] == 0.0 and axis[2] > 0.0):
+            # 2D turns in-plane about +z: another axis would be ignored (and -z turned
+            # the wrong way)
+            raise InputError(f"specimen.rotation.axis must be [0, 0, 1] (or left out) for a "
+                             f"2D specimen, which turns in its plane (got {axis})")
+        if specimen.dimension == 3 and rotation.angle != 0.0 and not any(axis):
+            raise InputError(f"specimen.rotation.axis must be a non-zero vector (got {axis})")
+    for prefix, keys in _given_material_keys(data, tables):
+        if specimen.dimension == 2:
+            for key in MATERIAL_3D_KEYS:
+                if key in keys:
+                    raise InputError(f"{prefix}.{key} applies only to 3D specimens (got "
+                                     f"specimen.dimension = 2)")
+        if not loading.fracture:
+            for key in FRACTURE_KEYS:
+                if key in keys:
+                    raise InputError(f"{prefix}.{key} is a fracture limit: it applies only "
+                                     "with loading.fracture = true (got false)")
+    if "nonlocal" in data and not loading.fracture:
+        raise InputError("[nonlocal] decides which beams break: it applies only with "
+                         "loading.fracture = true (got false)")
+    if not output.strain_map_every:
+        for key in STRAIN_MAP_KEYS:
+            if key in output.model_fields_set:
+                raise InputError(f"output.{key} applies only with output.strain_map_every "
+                                 f"> 0 (got {output.strain_map_every})")
+    if "strain_map_face" in output.model_fields_set and specimen.dimension == 2:
+        raise InputError(f"output.strain_map_face applies only to 3D specimens (a 2D "
+                         f"specimen's map is its plane; got {output.strain_map_face!r})")
+    _check_notch_keys(specimen, loading)
+    aggregates = data.get("aggregates")
+    if isinstance(aggregates, dict) and "d_max" in aggregates:
+        _check_d_max(tables["aggregates"])
+
+
+def _check_notch_keys(specimen: SpecimenConfig, loading: LoadingConfig) -> None:
+    """The notch keys of ``[loading]`` against the bending or Nooru-Mohamed specimen."""
+    from mesolab.loading.geometry import bending_dimensions, nooru_mohamed_dimensions
+
+    if loading.test not in ("three_point_bending", "nooru_mohamed"):
+        return
+    if "notches" in specimen.model_fields_set and "notch_depth" in loading.model_fields_set:
+        # explicit notches replace the derived one, the only reader of notch_depth
+        raise InputError(f"loading.notch_depth has no effect when specimen.notches is "
+                         f"given (they replace the {loading.test} notch; got notch_depth "
+                         f"{loading.notch_depth})")
+    if loading.test == "three_point_bending":
+        if loading.depth is None:
+            return  # derive_specimen names the missing depth
+        dims = bending_dimensions(loading)
+        if dims["notch_depth"] >= dims["depth"]:
+            raise InputError(f"loading.notch_depth must be < the beam depth "
+                             f"loading.depth = {dims['depth']} m (got {dims['notch_depth']})")
+        if dims["notch_width"] >= dims["length"]:
+            raise InputError(f"loading.notch_width must be < the beam length span + 2 "
+                             f"overhang = {dims['length']:.6g} m (got {dims['notch_width']})")
+    else:
+        dims = nooru_mohamed_dimensions(loading)
+        if dims["notch_width"] >= dims["side"]:
+            raise InputError(f"loading.notch_width must be < the side {dims['side']} m "
+                             f"(got {dims['notch_width']})")
+
+
+def _check_d_max(aggregates: AggregatesConfig) -> None:
+    """A ``d_max`` above a sieve curve's top size would be cut to it silently
+    (:func:`mesolab.specimen.grading.aggregate_diameters`)."""
+    from mesolab.specimen.grading import make_grading
+
+    if aggregates.d_max is None or aggregates.grading in ("fuller", "walraven"):
+        return
+    top = make_grading(aggregates.grading).d_max
+    if aggregates.d_max > top:
+        raise InputError(f"aggregates.d_max must be <= the top size {top} m of grading "
+                         f"{aggregates.grading!r} (got {aggregates.d_max})")
+
+
 def parse_scenario(data: dict) -> Scenario:
     """Validate a parsed scenario table by table, with one-line errors."""
     check_tables(data, sorted(set(TABLES) | {"phases", "aggregates", "nonlocal"}))
@@ -229,9 +348,16 @@ def parse_scenario(data: dict) -> Scenario:
         tables["nonlocal_"] = validate(NonlocalConfig, data["nonlocal"], prefix="nonlocal")
     check_control(tables["loading"])
     check_applicable(tables["loading"])
+    check_keys(data, tables)
     from mesolab.loading.geometry import derive_specimen
 
     tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])
+    from mesolab.specimen.build import notch_box
+
+    for index, notch in enumerate(tables["specimen"].notches):
+        # off every face, deeper than the specimen, sticking out of it, or a 3D key in
+        # 2D: refused with the scenario, before the output folder is touched
+        notch_box(notch, index, tables["specimen"].size)
     return Scenario(**tables)
 
 
