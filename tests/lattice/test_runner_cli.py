@@ -282,3 +282,25 @@ def test_overwrite_removes_a_stale_checkpoint_and_excludes_resume(finished, tmp_
     assert not (target / "checkpoint.npz").exists()
     assert run(["run", str(scenario), "--out", str(out), "--resume", "--overwrite"]) == 2
     assert "exclude each other" in capsys.readouterr().err
+
+
+def test_a_specimen_that_cannot_be_built_leaves_the_output_folder_as_it_was(tmp_path,
+                                                                            capsys):
+    """The folder used to be made (and, under --overwrite, its stale checkpoint removed)
+    before the specimen was built, so aggregates that do not fit left an empty folder, or
+    a folder without the checkpoint it held."""
+    text = SCENARIO.format(rotation="").replace("[material]\nk_l = 1.0\np = 0.6\n"
+                                                "p_compression = 0.2\neps_min = 0.0002\n"
+                                                "young = 20e9\n",
+                                                '[phases]\npreset = "three-phase"\n\n'
+                                                "[aggregates]\nfraction = 0.7\n")
+    scenario = write_scenario(tmp_path, text)
+    fresh = tmp_path / "fresh"
+    assert run(["run", str(scenario), "--out", str(fresh)]) == 2
+    assert "aggregate" in capsys.readouterr().err
+    assert not fresh.exists()
+    stale = tmp_path / "stale"
+    stale.mkdir()
+    (stale / "checkpoint.npz").write_bytes(b"an older run's checkpoint")
+    assert run(["run", str(scenario), "--out", str(stale), "--overwrite"]) == 2
+    assert (stale / "checkpoint.npz").read_bytes() == b"an older run's checkpoint"

@@ -63,15 +63,12 @@ def save_if_due(guard, loop: dict, started: float, save) -> float:
     return saving
 
 
-def prepare_output(out: Path, resume: bool, overwrite: bool = False,
-                   result_files: tuple[str, ...] = RESULT_FILES) -> None:
-    """Check the result folder before anything is written to it (lattice-runner rules).
-
-    Without ``resume`` or ``overwrite`` a folder that already holds results is refused;
-    ``resume`` needs the checkpoint of an unfinished run; ``overwrite`` removes a stale
-    checkpoint so that a later ``--resume`` cannot mix two runs. ``result_files`` are the
-    names whose presence means the folder holds (possibly partial) results.
-    """
+def check_output(out: Path, resume: bool, overwrite: bool = False,
+                 result_files: tuple[str, ...] = RESULT_FILES) -> None:
+    """The refusals of :func:`prepare_output`, without creating or changing anything:
+    for a command that builds its model (seconds to minutes) before it prepares the
+    folder, so that a refused folder is said at once and a model that cannot be built
+    leaves the folder as it was."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} exists and is not a folder")
@@ -88,6 +85,19 @@ def prepare_output(out: Path, resume: bool, overwrite: bool = False,
     elif existing and not overwrite:
         raise InputError(f"--out {str(out)!r} already holds results ({existing[0]}); use "
                          "--resume to continue that run, --overwrite, or another folder")
+
+
+def prepare_output(out: Path, resume: bool, overwrite: bool = False,
+                   result_files: tuple[str, ...] = RESULT_FILES) -> None:
+    """Check the result folder before anything is written to it (lattice-runner rules).
+
+    Without ``resume`` or ``overwrite`` a folder that already holds results is refused;
+    ``resume`` needs the checkpoint of an unfinished run; ``overwrite`` removes a stale
+    checkpoint so that a later ``--resume`` cannot mix two runs. ``result_files`` are the
+    names whose presence means the folder holds (possibly partial) results.
+    """
+    out = Path(out)
+    check_output(out, resume, overwrite, result_files)
     create_output_folder(out)
     if overwrite:
         (out / CHECKPOINT).unlink(missing_ok=True)

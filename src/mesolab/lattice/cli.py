@@ -53,13 +53,17 @@ def peak_words(summary: dict) -> str:
 
 
 def _execute(scenario, out: Path, args) -> int:
-    from mesolab.lattice.runner import LatticeRun, prepare_output
+    from mesolab.lattice.runner import LatticeRun, check_output, prepare_output
     from mesolab.lattice.setup_from_scenario import materials_and_phases
 
-    prepare_output(out, resume=args.resume, overwrite=args.overwrite)
+    # a refused folder is said before the lattice is built; the folder is made (and a
+    # stale checkpoint removed under --overwrite) only once it is built, so that a
+    # specimen that cannot be made (aggregates that do not fit) leaves it as it was
+    check_output(out, resume=args.resume, overwrite=args.overwrite)
     specimen, materials, phase = materials_and_phases(scenario)
     run = LatticeRun(scenario, out, quiet=args.quiet, materials=materials, phase=phase,
                      specimen=specimen)
+    prepare_output(out, resume=args.resume, overwrite=args.overwrite)
     s = run.state
     if not args.quiet:
         print(f"mesolab: {s.dimension}D {scenario.loading.test}, {s.n_nodes} nodes, "

@@ -86,6 +86,11 @@ def prepare_output(out: Path, resume: bool, overwrite: bool = False) -> None:
     checkpoint.prepare_output(out, resume, overwrite, RESULT_FILES)
 
 
+def check_output(out: Path, resume: bool, overwrite: bool = False) -> None:
+    """:func:`prepare_output`'s refusals alone, before the lattice is built."""
+    checkpoint.check_output(out, resume, overwrite, RESULT_FILES)
+
+
 class LatticeRun(ForceTests):
     """One lattice scenario run into one output folder."""
 
