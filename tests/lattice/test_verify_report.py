@@ -390,3 +390,94 @@ def test_sign_test_is_the_binomial_tail_of_fair_coins():
     assert verify_statistics.sign_test(4, 7) == pytest.approx(64 / 128)
     assert verify_statistics.sign_test(0, 5) == pytest.approx(1.0)
     assert verify_statistics.sign_test(5, 5) < 0.05 < verify_statistics.sign_test(4, 5)
+
+
+def test_a_case_named_twice_in_only_runs_and_is_reported_once(tmp_path, monkeypatch):
+    """``--only a,a`` (or ``a, a``): the case runs once, its section appears once (it ran
+    twice over its own folders, and under --jobs in two workers at once)."""
+    calls = []
+
+    def case(out, quick):
+        calls.append(out)
+        return {"title": "Case a", "thesis": "x", "rows": [], "checks": [("ok", True)]}
+
+    monkeypatch.setattr(verify, "CASES", {"a": case, "b": case})
+    assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True,
+                                         only="a, a,a")) == 0
+    assert len(calls) == 1
+    report = (tmp_path / "report.md").read_text()
+    assert report.count("## Case a") == 1 and report.count("Reproduce:") == 1
+
+
+def test_every_figure_the_report_links_is_a_file_in_the_folder(tmp_path, monkeypatch):
+    """A case's curves are drawn and linked; a figure a case names but did not write
+    (size_effect when Eq. 3.6 cannot be fitted) is not linked."""
+    import re
+
+    curve = np.column_stack([np.arange(3), [0.0, 1e-4, 2e-4], [0.0, 1e6, 0.5e6]])
+
+    def drawn(out, quick):
+        return {"title": "Drawn", "thesis": "x", "rows": [], "checks": [],
+                "plot": [("run", {"_curve": curve})]}
+
+    def missing(out, quick):
+        return {"title": "Missing", "thesis": "x", "rows": [], "checks": [],
+                "image": "missing.png"}
+
+    monkeypatch.setattr(verify, "CASES", {"drawn": drawn, "missing": missing})
+    assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True, only=None)) == 0
+    report = (tmp_path / "report.md").read_text()
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert links == ["drawn/drawn.png"]
+    assert all((tmp_path / link).is_file() for link in links)
+
+
+def test_quiet_prints_no_progress_only_where_the_report_is(tmp_path, monkeypatch, capsys):
+    """``--quiet`` ("no progress bar or chatter"): no case start/end lines and no run
+    progress lines, even at a line per update; the closing line says where the report
+    is. Without it the same suite chatters."""
+    def case(out, quick):
+        verify.run_scenario(_small(), out / "a")
+        return {"title": "Case", "thesis": "x", "rows": [], "checks": []}
+
+    monkeypatch.setattr(verify, "CASES", {"one": case})
+    monkeypatch.setattr(verify_runs, "PROGRESS_SECONDS", 0.0)
+    assert verify.run(argparse.Namespace(out=str(tmp_path / "loud"), quick=True,
+                                         only=None)) == 0
+    assert len(capsys.readouterr().out.splitlines()) > 3
+    assert verify.run(argparse.Namespace(out=str(tmp_path / "quiet"), quick=True,
+                                         only=None, quiet=True)) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mesolab verify: report ")
+    assert verify_runs._QUIET["active"] is False                 # reset after the run
+
+
+def test_a_suite_interrupted_in_its_first_case_keeps_a_guarded_report(tmp_path,
+                                                                      monkeypatch):
+    """Ctrl-C during the first case: a report says where its runs stand (the
+    checkpointed one), and the folder is guarded like any other: without --resume
+    (or --overwrite) a second invocation is refused instead of running that case's
+    runs afresh over their checkpoints; --resume then finishes the report."""
+    from mesolab.errors import InputError
+
+    def case(out, quick):
+        verify.run_scenario(_small(), out / "a")
+        if not verify._RESUME["active"]:
+            (out / "a" / "summary.json").unlink()      # as if stopped in its run
+            (out / "a" / "checkpoint.npz").write_bytes(b"")
+            raise KeyboardInterrupt
+        return {"title": "Case one", "thesis": "x", "rows": [], "checks": [("ok", True)]}
+
+    monkeypatch.setattr(verify, "CASES", {"one": case, "two": case})
+    with pytest.raises(KeyboardInterrupt):
+        verify.run(_args(tmp_path))
+    report = (tmp_path / "report.md").read_text()
+    assert "Unfinished: 2 case(s) still to run (one, two)." in report
+    assert "- one: a at step" in report and "checkpointed" in report
+    with pytest.raises(InputError, match="already holds a verify report"):
+        verify.run(_args(tmp_path))
+    assert (tmp_path / "one" / "a" / "checkpoint.npz").exists()
+    (tmp_path / "one" / "a" / "checkpoint.npz").unlink()  # the fake one: run afresh
+    assert verify.run(_args(tmp_path, resume=True)) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "Unfinished" not in report and "0 check(s) failed" in report

@@ -28,6 +28,7 @@ from pathlib import Path
 from mesolab.lattice.verify_cases import CASES
 from mesolab.lattice.verify_runs import (
     _MESH,
+    _QUIET,
     _RESUME,
     _SEEDS,
     _SUITE,
@@ -117,7 +118,10 @@ def run(args) -> int:
     from mesolab.errors import InputError
 
     out = Path(args.out)
-    names = list(CASES) if not args.only else [n.strip() for n in args.only.split(",")]
+    # a case named twice runs once: twice, it would run its folder over again (under
+    # --jobs, two workers at once in the same run folders) and be reported twice
+    names = list(CASES) if not args.only else list(dict.fromkeys(
+        n.strip() for n in args.only.split(",")))
     unknown = [n for n in names if n not in CASES]
     if unknown:
         raise InputError(f"--only {unknown[0]!r} is not a case (expected "
@@ -143,17 +147,19 @@ def run(args) -> int:
     _RESUME["active"] = bool(resume)
     _SEEDS["count"] = seeds
     _MESH["kind"] = mesh
+    _QUIET["active"] = bool(getattr(args, "quiet", False))
     try:
         return _run_cases(out, names, args.quick, jobs)
     finally:
         _RESUME["active"] = False
         _SEEDS["count"] = None
         _MESH["kind"] = None
+        _QUIET["active"] = False
 
 
 def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
              threads: int | None = None, seeds: int | None = None,
-             mesh: str | None = None) -> dict:
+             mesh: str | None = None, quiet: bool | None = None) -> dict:
     """Run one case into ``out/name`` and return its report section.
 
     Returns ``{"lines": [...], "failures": n, "compute": s}``: the Markdown section, the
@@ -161,7 +167,8 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     ``--jobs`` worker process runs (``function`` is passed, not looked up, so that a
     case defined elsewhere runs the same); ``threads`` sets that process's Numba threads
     and ``seeds`` its statistical cases' seed count (``--seeds``; None keeps the one set),
-    ``mesh`` the mesh of its lattices (``--mesh``; None keeps the one set).
+    ``mesh`` the mesh of its lattices (``--mesh``; None keeps the one set), ``quiet``
+    whether it prints no progress (``--quiet``; None keeps the one set).
     """
     if threads is not None:
         import numba
@@ -172,12 +179,15 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
         _SEEDS["count"] = seeds
     if mesh is not None:
         _MESH["kind"] = mesh
+    if quiet is not None:
+        _QUIET["active"] = quiet
     _TALLY.update(runs=0, compute=0.0)
     _SUITE["root"] = out
     started = time.perf_counter()
     case_dir = out / name
     case_dir.mkdir(exist_ok=True)
-    print(f"mesolab verify: {name} ...", flush=True)
+    if not _QUIET["active"]:
+        print(f"mesolab verify: {name} ...", flush=True)
     try:
         result = function(case_dir, quick)
         image = _plot(out, name, result)
@@ -192,7 +202,7 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     for label, ok in result["checks"]:
         lines.append(f"- **{'PASS' if ok else 'FAIL'}** {label}")
         failures += 0 if ok else 1
-    if image:
+    if image and (case_dir / image).is_file():  # a link to a file that is there
         lines += ["", f"![{name}]({name}/{image})"]
     reused = (f" ({_RESUME['reused']} run(s) read back from an earlier invocation, "
               "their time not included)" if _RESUME["reused"] else "")
@@ -200,7 +210,8 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
               f"{_TALLY['runs']} run(s): {_TALLY['compute']:.0f} s (their own "
               "summary.json times, read-back runs included). Reproduce: `mesolab "
               f"verify {'--quick ' if quick else ''}{_suite_options()}--only {name}`.", ""]
-    print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
+    if not _QUIET["active"]:
+        print(f"mesolab verify: {name} done in {wall:.0f} s", flush=True)
     return {"lines": lines, "failures": failures, "compute": _TALLY["compute"]}
 
 
@@ -245,12 +256,21 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
             lines += [f"- {n}: {state}" for n in left if (state := runs_state(out / n))]
         _write_report(out, lines)
 
-    if jobs <= 1 or len(names) <= 1:
-        for name in names:
-            sections[name] = run_case(CASES[name], out, name, quick)
-            report()
-    else:
-        _run_parallel(out, names, quick, jobs, sections, report)
+    # a report from the start: the folder is then guarded (a later invocation without
+    # --resume or --overwrite is refused instead of running the first case's
+    # checkpointed runs afresh), and an interruption during any case, the first
+    # included, leaves one saying where its runs stand
+    report()
+    try:
+        if jobs <= 1 or len(names) <= 1:
+            for name in names:
+                sections[name] = run_case(CASES[name], out, name, quick)
+                report()
+        else:
+            _run_parallel(out, names, quick, jobs, sections, report)
+    except BaseException:
+        report()
+        raise
     report(final=True)
     failures = sum(v["failures"] for v in sections.values())
     print(f"mesolab verify: report {out / 'report.md'} ({failures} check(s) failed)")
@@ -278,7 +298,7 @@ def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections:
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         pending = {pool.submit(run_case, CASES[name], out, name, quick,
                                _RESUME["active"], threads, _SEEDS["count"],
-                               _MESH["kind"]): name
+                               _MESH["kind"], _QUIET["active"]): name
                    for name in names}
         try:
             while pending:

@@ -59,6 +59,9 @@ _SEEDS = {"count": None}
 #: (Tables 5.1-5.3, Sects. 5.2-5.3: r_max 1.9-2 g, alpha 20 deg, 180 000 beams at
 #: 200 x 200 mm), which ``grid`` with the specimen defaults (1.9 g, 20 deg) is.
 _MESH = {"kind": None}
+#: set by :func:`mesolab.lattice.verify.run` for ``--quiet``: no progress lines of the
+#: runs (nor the cases' start and end lines, :func:`mesolab.lattice.verify.run_case`)
+_QUIET = {"active": False}
 
 
 def seeds_for(default: tuple[int, ...]) -> tuple[int, ...]:
@@ -113,8 +116,9 @@ def run_scenario(data: dict, out: Path) -> dict:
         prepare_output(out, resume=resume, overwrite=not resume)
         specimen, materials, phase = materials_and_phases(scenario)
         label = _run_label(out)
-        lines = ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
-                              prefix="mesolab verify")
+        quiet = _QUIET["active"]
+        lines = None if quiet else ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
+                                                 prefix="mesolab verify")
         run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
                          specimen=specimen, progress=lines)
         if resume and not run.checkpoint_matches():
@@ -124,7 +128,7 @@ def run_scenario(data: dict, out: Path) -> dict:
                   "it afresh", flush=True)
             resume = False
         summary = run.run(resume=resume)
-        if summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
+        if not quiet and summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
             steps = f"{summary.get('steps', 0):,}".replace(",", " ")
             print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
                   f"{steps} steps, {summary['wall_time_s']:.0f} s", flush=True)
