@@ -107,3 +107,24 @@ def test_strengths_that_rise_with_size_are_reported_without_a_fit(tmp_path, monk
     assert not _check(checks, "size-effect law fitted")
     assert not _check(checks, "smaller specimens stronger")
     assert _check(checks, "smaller specimens more ductile")
+
+
+def test_no_figure_is_named_when_the_fit_fails_and_a_stale_one_is_removed(tmp_path,
+                                                                           monkeypatch):
+    """Strengths that cannot be fitted draw no figure: the case names none, and one left
+    by an earlier invocation in the folder (--resume, --overwrite) is removed rather
+    than shown as this run's."""
+    import mesolab.lattice.verify_cases as cases
+
+    def fake_run(data, out):
+        size = data["specimen"]["size"][0]
+        curve = np.column_stack([np.arange(3), [0.0, 3e-4, 6e-4],
+                                 [0.0, 8e6 * (1 + size), 1e6], np.zeros(3), np.zeros(3)])
+        return {"peak_stress": 8e6 * (1 + size), "strain_at_peak": 3e-4, "_curve": curve,
+                "_out": str(out)}
+
+    monkeypatch.setattr(cases, "run_scenario", fake_run)
+    (tmp_path / "size_effect.png").write_bytes(b"an earlier figure")
+    result = cases.case_size_effect(tmp_path, quick=True)
+    assert any(row.startswith("Eq. 3.6 fit not possible") for row in result["rows"])
+    assert "image" not in result and not (tmp_path / "size_effect.png").exists()

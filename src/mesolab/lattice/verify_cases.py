@@ -355,6 +355,9 @@ def case_size_effect(out: Path, quick: bool) -> dict:
                     "200 mm one; strength 8.54 / 7.51 / 7.42 MPa (+- 0.29 / 0.16 / 0.16); "
                     "median work of fracture 180 / 220 / 244 N/m (docs/verification.md)")
     fit_ok = False
+    # a figure of an earlier invocation (--resume, --overwrite) must not stand for this
+    # one's strengths when they cannot be fitted
+    (out / "size_effect.png").unlink(missing_ok=True)
     try:
         fit = fit_size_effect(size, strength)
         plot_size_effect(size, strength, fit, out / "size_effect.png")
@@ -392,7 +395,8 @@ def case_size_effect(out: Path, quick: bool) -> dict:
                       "Table 5.5 (Fig. 5.21): smaller specimens stronger and more ductile, "
                       "the fracture energy grows with size; experiments: D0 = 6.3 mm, "
                       "B = 81.89 (sand concrete, Fig. 3.19a)",
-            "rows": rows, "checks": checks, "image": "size_effect.png"}
+            "rows": rows, "checks": checks,
+            **({"image": "size_effect.png"} if fit_ok else {})}
 
 
 def case_nonlocal(out: Path, quick: bool) -> dict:
