@@ -88,3 +88,30 @@ def test_each_tension_row_reports_its_own_runs_ductility(tmp_path, monkeypatch):
     for p in TENSION_P:
         (row,) = [r for r in result["rows"] if r.startswith(f"tension, p = {p}:")]
         assert f"ductility (post/pre-peak energy) {expected[p]:.3f}" in row
+
+
+def test_the_compression_ductility_check_shows_what_it_ranked(tmp_path, monkeypatch):
+    """The check reads only the runs that soften to half their peak: its label says how
+    many did and their values, so a FAIL for want of two runs is told from a falling
+    ductility (the quick case: 1 of 6 soften, the others stop at max_strain)."""
+    import mesolab.lattice.verify_calibration as case
+
+    def fake_run(data, out):
+        out.mkdir(parents=True)
+        write_csv(out / "broken.csv", ("step", "beam", "x", "y", "z", "phase", "strain"),
+                  [(1, 0, 0.003, 0.025, 0.0, 0, 0.0)])
+        soft = data["loading"]["test"] == "tension" or data["material"]["p"] == 0.001
+        strain = np.append(np.arange(11) * 1e-5, [1.1e-4, 1.2e-4])
+        stress = 1e6 * np.minimum(strain / 1e-4, 1.0)
+        if soft:
+            stress[-2:] = [0.5e6, 0.05e6]
+        curve = np.column_stack([np.arange(len(strain)), strain, stress,
+                                 np.zeros_like(strain), np.zeros_like(strain)])
+        return {"peak_stress": 1e6, "strain_at_peak": 1e-4, "young_modulus": 1e10,
+                "_curve": curve, "_out": str(out), "stop_reason": "test", "broken_beams": 1}
+
+    monkeypatch.setattr(case, "run_scenario", fake_run)
+    checks = dict(case.case_calibration(tmp_path, quick=True)["checks"])
+    (label,) = [k for k in checks if k.startswith("compression: ductility")]
+    assert not checks[label]
+    assert "1 of 6 do: " in label and "fewer than two to rank" in label

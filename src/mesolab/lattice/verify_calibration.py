@@ -172,7 +172,10 @@ def case_calibration(out: Path, quick: bool) -> dict:
          all(s < 0.1 * size for s in starts) and all(s < 0.1 * size for s in spread)),
         ("compression: strength increases with p (Fig. 5.1)", _rising(c_strength)),
         ("compression: ductility increases with p, over the runs that soften to half "
-         "their peak (Fig. 5.1)", len(measured) > 1 and _rising(measured)),
+         f"their peak (Fig. 5.1; {len(measured)} of {len(COMPRESSION_P)} do"
+         + (f": {', '.join(f'{d:.3f}' for d in measured)}" if measured else "")
+         + (", fewer than two to rank" if len(measured) < 2 else "") + ")",
+         len(measured) > 1 and _rising(measured)),
         (f"compression, p = 0.001: peak strain about {THESIS_BRITTLE_COMPRESSION_PEAK_STRAIN}"
          f", read as {c_range[0]:.5f}-{c_range[1]:.5f} ({brittle:.2e})",
          c_range[0] <= brittle <= c_range[1]),
