@@ -304,3 +304,17 @@ def test_a_specimen_that_cannot_be_built_leaves_the_output_folder_as_it_was(tmp_
     (stale / "checkpoint.npz").write_bytes(b"an older run's checkpoint")
     assert run(["run", str(scenario), "--out", str(stale), "--overwrite"]) == 2
     assert (stale / "checkpoint.npz").read_bytes() == b"an older run's checkpoint"
+
+
+def test_the_python_api_makes_its_output_folder(finished, tmp_path):
+    """README's Python example: ``LatticeRun(scenario, "runs/tension").run()`` ended in a
+    FileNotFoundError on a fresh machine, since only the command line made the folder."""
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import load_scenario
+
+    _, scenario, out = finished
+    target = tmp_path / "runs" / "tension"
+    summary = LatticeRun(load_scenario(scenario), target, quiet=True).run()
+    assert (target / "summary.json").is_file()
+    assert read_rows(target / "curve.csv") == read_rows(out / "curve.csv")
+    assert summary["peak_stress"] == json.loads((out / "summary.json").read_text())["peak_stress"]

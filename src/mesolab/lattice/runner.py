@@ -31,7 +31,7 @@ from mesolab.lattice.scenario import Scenario, step_size
 from mesolab.lattice.state import LatticeState, build_state
 from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
 from mesolab.record import plots
-from mesolab.record.files import save_npz, write_csv, write_json
+from mesolab.record.files import create_output_folder, save_npz, write_csv, write_json
 from mesolab.record.vtk import write_snapshot
 from mesolab.specimen.build import build_specimen
 
@@ -347,10 +347,16 @@ class LatticeRun(ForceTests):
         return min(loading.max_steps, int(np.ceil(limit / max(self.increment, 1e-300))))
 
     def run(self, resume: bool = False) -> dict:
-        """Run to a stop rule; returns the summary (also written to summary.json)."""
+        """Run to a stop rule; returns the summary (also written to summary.json).
+
+        The output folder is made if it is missing (with its parents), so that the
+        Python API runs without the command line's :func:`prepare_output`; results
+        already in it are not checked here: that is :func:`prepare_output`'s rule.
+        """
         if resume:
             self.load_checkpoint()
         else:
+            create_output_folder(self.out)
             self.rows.append(self.gauge.measure())
             self._record_forces()
             self.write_vtk()
