@@ -481,3 +481,21 @@ def test_a_suite_interrupted_in_its_first_case_keeps_a_guarded_report(tmp_path,
     assert verify.run(_args(tmp_path, resume=True)) == 0
     report = (tmp_path / "report.md").read_text()
     assert "Unfinished" not in report and "0 check(s) failed" in report
+
+
+def test_only_given_twice_runs_both(tmp_path, monkeypatch):
+    """``--only a --only b`` kept only b (a plain option: the last one won)."""
+    from mesolab.cli import build_parser
+
+    argv = ["verify", "--only", "calibration", "--only", "bending,calibration"]
+    assert build_parser(argv).parse_args(argv).only == ["calibration", "bending,calibration"]
+    calls = []
+
+    def case(out, quick):
+        calls.append(out.name)
+        return {"title": f"Case {out.name}", "thesis": "x", "rows": [], "checks": []}
+
+    monkeypatch.setattr(verify, "CASES", {"a": case, "b": case, "c": case})
+    assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True,
+                                         only=["a", "b,a"])) == 0
+    assert calls == ["a", "b"]

@@ -52,8 +52,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
-    parser.add_argument("--only", default=None, metavar="CASES",
-                        help="comma-separated case names to run (default: all)")
+    # appended: "--only a --only b" runs both (with a plain option the last one won)
+    parser.add_argument("--only", default=None, metavar="CASES", action="append",
+                        help="comma-separated case names to run, or the option given "
+                             "again (default: all)")
     parser.add_argument("--resume", action="store_true",
                         help="continue a report in --out: finished runs are read back, "
                              "interrupted ones continue from their checkpoints")
@@ -120,8 +122,9 @@ def run(args) -> int:
     out = Path(args.out)
     # a case named twice runs once: twice, it would run its folder over again (under
     # --jobs, two workers at once in the same run folders) and be reported twice
-    names = list(CASES) if not args.only else list(dict.fromkeys(
-        n.strip() for n in args.only.split(",")))
+    only = args.only if not isinstance(args.only, str) else [args.only]
+    names = list(CASES) if not only else list(dict.fromkeys(
+        n.strip() for group in only for n in group.split(",")))
     unknown = [n for n in names if n not in CASES]
     if unknown:
         raise InputError(f"--only {unknown[0]!r} is not a case (expected "
