@@ -5,6 +5,7 @@ meaningless, are refused at parse time with one line naming the key
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from mesolab.config import tomllib  # tomli before Python 3.11
@@ -117,3 +118,25 @@ def test_a_nonlocal_radius_that_reaches_no_neighbour_is_refused(tmp_path):
         LatticeRun(scenario, tmp_path, quiet=True)
     far = parse("[specimen]\nsize = [0.01, 0.01]\ncell = 0.002\n[nonlocal]\nlength = 0.002")
     LatticeRun(far, tmp_path, quiet=True)
+
+
+def test_another_grading_than_the_presets_drops_the_presets_diameter_range():
+    """phases.preset = "two-phase" (fig5.17, 2-8 mm) with grading = "gravel" cut gravel's
+    2-16 mm to 8 mm silently: the preset's d_max was merged in."""
+    from mesolab.specimen.grading import aggregate_diameters, make_grading
+
+    base = {"specimen": {"dimension": 2, "size": [0.1, 0.1], "cell": 0.002},
+            "phases": {"preset": "two-phase"},
+            "loading": {"test": "tension"}}
+    gravel = parse_scenario({**base, "aggregates": {"grading": "gravel", "fraction": 0.3}})
+    assert gravel.aggregates.d_max is None and gravel.aggregates.d_min == 0.002
+    top = make_grading("gravel").d_max
+    assert top > 0.008
+    diameters = aggregate_diameters("gravel", [0.1, 0.1], 0.3, np.random.default_rng(1),
+                                    d_min=0.002, d_max=gravel.aggregates.d_max)
+    assert diameters.max() > 0.008       # the curve's coarse part is there
+    same = parse_scenario({**base, "aggregates": {"grading": "fig5.17", "fraction": 0.3}})
+    assert same.aggregates.d_max == 0.008
+    given = parse_scenario({**base, "aggregates": {"grading": "gravel", "fraction": 0.3,
+                                                   "d_max": 0.008}})
+    assert given.aggregates.d_max == 0.008

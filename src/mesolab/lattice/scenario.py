@@ -173,6 +173,12 @@ def _parse_phases(table: dict, aggregates_table: dict | None):
     if aggregates_table is not None:
         if not isinstance(aggregates_table, dict):
             raise InputError(f"aggregates must be a table (got {aggregates_table!r})")
+        if (preset_aggregates is not None and "grading" in aggregates_table
+                and aggregates_table["grading"] != preset_aggregates.grading):
+            # a preset's diameter range belongs to its own curve: kept with another
+            # curve, it cut that one silently (two-phase with gravel: 2-16 mm to 2-8 mm)
+            for key in ("d_min", "d_max"):
+                values.pop(key, None)
         values.update(aggregates_table)
     elif preset_aggregates is None:
         raise InputError("aggregates table is missing: a specimen with [phases] needs "
