@@ -89,20 +89,6 @@ def previous_results(out: Path, keep: list[str] = ()) -> list[Path]:
             and path.resolve() not in inputs]
 
 
-def remove_previous_results(out: Path, keep: list[str] = ()) -> list[str]:
-    """Delete the files of an earlier ``mesolab dic`` run in ``out``; return their names.
-
-    ``--overwrite`` replaces only the files the command writes itself, but all of them:
-    overwriting file by file, a shorter sequence, ``--no-maps`` or an interrupted run
-    would leave the earlier run's ``dic_NNN`` files beside the new ones, with nothing to
-    tell them apart. Files of any other name, and those in ``keep``, are kept.
-    """
-    removed = previous_results(out, keep)
-    for path in removed:
-        path.unlink()
-    return [path.name for path in removed]
-
-
 def _progress(total: int, quiet: bool):
     from tqdm import tqdm
 
@@ -149,7 +135,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out {str(out)!r} already holds results ({earlier[0].name}); use "
                          "--overwrite to replace them, or another folder")
     create_output_folder(out)
-    remove_previous_results(out, inputs)
+    # --overwrite replaces the earlier run's files, all of them: overwritten one by one,
+    # a shorter sequence, --no-maps or an interrupted run would leave its dic_NNN files
+    # beside the new ones with nothing to tell them apart (other files are kept)
+    for path in earlier:
+        path.unlink()
     quiet = bool(getattr(args, "quiet", False))
     summary = {"mesolab_dic": 1, "reference": str(args.reference),
                "deformed": [str(d) for d in args.deformed], "settings": settings.as_dict(),

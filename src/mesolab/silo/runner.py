@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from mesolab.core import checkpoint
 from mesolab.errors import InputError
-from mesolab.record.files import atomic_write_text, finite_or_none, write_json
+from mesolab.record.files import write_json
 from mesolab.silo import analysis, render
 from mesolab.silo._kernels import occupancy_add
 from mesolab.silo.geometry import PAD, build_silo
@@ -295,21 +295,10 @@ def finish(out: Path, summary: dict, updates: int, wall: float) -> None:
     write_json(out / "timing.json", {"wall_time_s": wall,
                                      "cell_updates_per_s": updates / wall if wall > 0 else None,
                                      "cell_updates": updates})
-    # NaN is not JSON (RFC 8259; jq and JSON.parse reject it): an unmeasurable number,
-    # such as the rate of a run too short for the middle of the discharge, is null
-    text = json.dumps(finite_or_none(summary), indent=2, default=_jsonable, allow_nan=False)
-    atomic_write_text(out / "summary.json", text)
+    # strict JSON (write_json): an unmeasurable number, such as the rate of a run too
+    # short for the middle of the discharge, is null, not NaN
+    write_json(out / "summary.json", summary)
     checkpoint.remove(out)
-
-
-def _jsonable(value):
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (np.floating,)):
-        return float(value)
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return str(value)
 
 
 def run_scenario(scenario: Scenario, out: Path, progress: bool = False, resume: bool = False,
