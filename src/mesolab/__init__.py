@@ -9,6 +9,10 @@ analysis  Stress, strain, Poisson's ratio, size effect.
 record    CSV, VTK and PNG outputs.
 dic       Digital image correlation (Ch. 3).
 silo      Cellular automata for granular flow in silos (App. A).
+core      The engine framework: a state, ordered engines, one loop (App. B).
+dem       Sphere discrete element method on the framework (App. B).
+fem       Explicit tetrahedral finite elements on the framework (App. B).
+coupling  DEM spheres on an FEM solid in one loop (App. B's further step).
 """
 
 __version__ = "0.1.0"

@@ -33,6 +33,8 @@ examples:
   mesolab demo --out demo-run
   mesolab run examples/tension_2d.toml --out runs/tension
   mesolab run examples/tension_2d.toml --out runs/tension --resume   # after Ctrl-C
+  mesolab run examples/tension_2d.toml --set material.p=0.3 --out runs/p03
+  mesolab sweep examples/tension_2d.toml --vary specimen.seed=1..5 --out runs/seeds
   mesolab dic ref.png def1.png def2.png --subset 31 --step 10 --method icgn --out dic
   mesolab silo examples/silo/mass_flow.toml --out silo
   mesolab dem examples/dem/oedometric.toml --out dem
@@ -49,6 +51,9 @@ _DELEGATED = {
              "run the embedded default: a 2D three-phase concrete specimen in tension, to failure"),
     "run": ("mesolab.lattice.cli", "add_run_arguments", "run_scenario",
             "run a lattice scenario file (TOML)"),
+    "sweep": ("mesolab.lattice.sweep", "add_arguments", "run",
+              "run a lattice scenario over a grid of key values (seeds, parameters) and "
+              "tabulate the results"),
     "verify": ("mesolab.lattice.verify", "add_arguments", "run",
                "re-run the thesis's Chapter 5 checks and write a report"),
     "dic": ("mesolab.dic.cli", "add_arguments", "run",

@@ -13,8 +13,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 
 def _toml_value(value) -> str:
     if isinstance(value, bool):
@@ -89,10 +87,9 @@ def run_scenario(data: dict, out: Path) -> dict:
     continues from its checkpoint (bit-identical to an uninterrupted run). A folder
     holding another scenario (the case changed) is run afresh.
     """
+    from mesolab.lattice.folder_run import read_curve, run_in_folder
     from mesolab.lattice.progress import ProgressLines
-    from mesolab.lattice.runner import LatticeRun, prepare_output
     from mesolab.lattice.scenario import parse_scenario
-    from mesolab.lattice.setup_from_scenario import materials_and_phases
 
     if _MESH["kind"] is not None:
         # in place: a case that reads its scenario again after the run (to rebuild the
@@ -100,42 +97,21 @@ def run_scenario(data: dict, out: Path) -> dict:
         data["specimen"]["mesh"] = _MESH["kind"]
     text = dump_toml(data)
     scenario = parse_scenario(data)
-    same = ((out / "scenario.toml").exists()
-            and (out / "scenario.toml").read_text() == text)
-    if _RESUME["active"] and same and (out / "summary.json").exists():
-        # the file has null where the run returned NaN (an unmeasured number: strict
-        # JSON, mesolab.record.files.write_json); the cases compute with NaN
-        summary = {key: float("nan") if value is None else value
-                   for key, value in json.loads((out / "summary.json").read_text()).items()}
+    quiet = _QUIET["active"]
+    label = _run_label(out)
+    lines = None if quiet else ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
+                                             prefix="mesolab verify")
+    summary, read_back = run_in_folder(text, scenario, out, resume=_RESUME["active"],
+                                       progress=lines, who="mesolab verify")
+    if read_back:
         _RESUME["reused"] += 1
-    else:
-        resume = _RESUME["active"] and same and (out / "checkpoint.npz").exists()
-        out.mkdir(parents=True, exist_ok=True)
-        if not resume:
-            (out / "scenario.toml").write_text(text)
-        prepare_output(out, resume=resume, overwrite=not resume)
-        specimen, materials, phase = materials_and_phases(scenario)
-        label = _run_label(out)
-        quiet = _QUIET["active"]
-        lines = None if quiet else ProgressLines(label, PROGRESS_SECONDS, stream=sys.stdout,
-                                                 prefix="mesolab verify")
-        run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
-                         specimen=specimen, progress=lines)
-        if resume and not run.checkpoint_matches():
-            # written by another mesolab version (its scenario echo or its record layout
-            # differs): it cannot be continued exactly, so the scenario runs afresh
-            print(f"mesolab verify: {out / 'checkpoint.npz'} is another version's; running "
-                  "it afresh", flush=True)
-            resume = False
-        summary = run.run(resume=resume)
-        if not quiet and summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
-            steps = f"{summary.get('steps', 0):,}".replace(",", " ")
-            print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
-                  f"{steps} steps, {summary['wall_time_s']:.0f} s", flush=True)
+    elif not quiet and summary.get("wall_time_s", 0.0) >= PROGRESS_SECONDS:
+        steps = f"{summary.get('steps', 0):,}".replace(",", " ")
+        print(f"mesolab verify: {label} done: {summary.get('stop_reason')} after "
+              f"{steps} steps, {summary['wall_time_s']:.0f} s", flush=True)
     _TALLY["runs"] += 1
     _TALLY["compute"] += float(summary.get("wall_time_s", 0.0))
-    curve = np.loadtxt(out / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
-    summary["_curve"] = curve
+    summary["_curve"] = read_curve(out)
     summary["_out"] = str(out)
     return summary
 
