@@ -41,6 +41,15 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
         ProgressLines("x", seconds=-1.0)
 
 
+def test_the_label_keeps_its_commas():
+    clock, stream = FakeClock(), io.StringIO()
+    lines = ProgressLines("fraction=0.3,seed=2", seconds=0.0, stream=stream, clock=clock)
+    lines.start(step=0, bound=20_000)
+    clock.now += 1.0
+    assert lines.update(12_000, lambda: "strain 1.00e-04, 2.5 MPa", 0)
+    assert stream.getvalue().startswith("mesolab: fraction=0.3,seed=2 step 12 000 / <= 20 000")
+
+
 def test_a_resumed_run_rates_only_the_steps_of_this_invocation():
     clock, stream = FakeClock(), io.StringIO()
     lines = ProgressLines("r", seconds=0.0, stream=stream, clock=clock)

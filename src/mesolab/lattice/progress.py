@@ -82,7 +82,10 @@ class ProgressLines:
         elapsed = now - self.started
         done = step - self.first_step
         rate = done / elapsed if elapsed > 0 else 0.0
-        parts = [f"{self.prefix}: {self.label} step {step:,} / <= {self.bound:,}".replace(",", " "),
+        # the thousands' commas become spaces, not the label's own (a sweep's run folder
+        # is named "fraction=0.3,seed=2")
+        counts = f"step {step:,} / <= {self.bound:,}".replace(",", " ")
+        parts = [f"{self.prefix}: {self.label} {counts}",
                  measures(), f"{broken:,} broken".replace(",", " "), _duration(elapsed)]
         if rate > 0:
             parts.append(f"{rate:.3g} steps/s")
