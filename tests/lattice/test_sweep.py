@@ -219,3 +219,21 @@ def test_jobs_do_not_change_the_results(scenario, tmp_path):
         assert a["peak_stress"] == b["peak_stress"] and a["broken_beams"] == b["broken_beams"]
         assert (serial / a["run"] / "broken.csv").read_bytes() == \
             (parallel / b["run"] / "broken.csv").read_bytes()
+
+
+def test_the_help_example_plans(monkeypatch):
+    import argparse
+    import shlex
+    from pathlib import Path
+
+    from mesolab.lattice.cli import scenario_data
+    from mesolab.lattice.overrides import parse_vary
+
+    parser = argparse.ArgumentParser()
+    sweep_module.add_arguments(parser)
+    words = shlex.split(parser.epilog.removeprefix("example: "))[2:]   # after "mesolab sweep"
+    args = parser.parse_args(words)
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])             # the repository
+    runs = plan_runs(scenario_data(args.scenario, args.assignments),
+                     [parse_vary(text) for text in args.vary])
+    assert len(runs) == 10 and runs[-1]["scenario"].specimen.size == [0.05, 0.05]

@@ -75,8 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "interrupted ones continue from their checkpoints")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a sweep already in DIR")
-    parser.epilog = ("example: mesolab sweep examples/three_phase_tension_2d.toml "
-                     "--vary aggregates.fraction=0.3,0.5 --vary specimen.seed=1..5 "
+    parser.epilog = ("example: mesolab sweep examples/concrete_tension_2d.toml "
+                     "--vary aggregates.fraction=0.3,0.5 --vary specimen.seed,aggregates.seed=1..5 "
                      "--set specimen.size=[0.05,0.05] --jobs 2 --out study")
 
 
