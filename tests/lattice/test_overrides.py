@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from test_sweep import SCENARIO  # a one-phase 2 x 2 cm specimen, a second to failure
 
 from mesolab.cli import main
 from mesolab.errors import InputError
@@ -14,25 +15,6 @@ from mesolab.lattice.overrides import (
     parse_vary,
     split_values,
 )
-
-SCENARIO = """
-[specimen]
-dimension = 2
-size = [0.02, 0.02]
-cell = 0.002
-seed = 1
-
-[material]
-eps_min = 0.0002
-
-[loading]
-test = "tension"
-max_strain = 0.0004
-
-[output]
-every = 50
-vtk_every = 0
-"""
 
 
 def test_values_read_as_the_scenario_file_reads_them():
