@@ -171,6 +171,15 @@ def test_bad_sweep_input_is_refused_before_anything_is_written(scenario, tmp_pat
         assert not out.exists()
 
 
+def test_dry_run_lists_the_runs_and_writes_nothing(scenario, tmp_path, capsys):
+    out = tmp_path / "study"
+    assert sweep(scenario, out, "--dry-run") == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == f"{out / 'p=0.3,seed=1'}: material.p=0.3, specimen.seed=1"
+    assert len(lines) == 5 and "4 run(s) planned" in lines[-1]
+    assert not out.exists()
+
+
 def test_a_run_that_cannot_be_built_is_recorded_and_the_others_go_on(tmp_path, capsys):
     path = tmp_path / "concrete.toml"
     path.write_text(SCENARIO.replace("[material]\neps_min = 0.0002\np = 0.6\n",

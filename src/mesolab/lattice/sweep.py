@@ -75,6 +75,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "interrupted ones continue from their checkpoints")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace a sweep already in DIR")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="list the runs (folder and values) and write nothing")
     parser.epilog = ("example: mesolab sweep examples/concrete_tension_2d.toml "
                      "--vary aggregates.fraction=0.3,0.5 --vary specimen.seed,aggregates.seed=1..5 "
                      "--set specimen.size=[0.05,0.05] --jobs 2 --out study")
@@ -425,6 +427,13 @@ def run(args) -> int:
         raise InputError(f"{both[0]} is given to both --set and --vary")
     runs = plan_runs(base, vary)
     out = Path(args.out) if args.out else Path("runs") / f"{Path(args.scenario).stem}-sweep"
+    if getattr(args, "dry_run", False):
+        # every combination is validated by now: what would run, and where
+        for planned in runs:
+            values = ", ".join(f"{k}={_value_text(v)}" for k, v in planned["values"].items())
+            print(f"{out / planned['name']}: {values}")
+        print(f"mesolab sweep: {len(runs)} run(s) planned; nothing was written (--dry-run)")
+        return 0
     _check_folder(out, runs, args.resume, args.overwrite)
     create_output_folder(out)
     if args.overwrite:
