@@ -25,13 +25,10 @@ aggregates that do not fit) is recorded as failed and the others go on.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import itertools
 import math
-import os
 import re
 import shutil
-import signal
 import sys
 import time
 from pathlib import Path
@@ -407,6 +404,7 @@ def run(args) -> int:
     from mesolab.core.checkpoint import forget_output
     from mesolab.lattice.cli import scenario_data
     from mesolab.lattice.overrides import parse_vary
+    from mesolab.lattice.workers import stop_on_sigterm
     from mesolab.record.files import create_output_folder, write_json
 
     if not args.vary:
@@ -464,7 +462,7 @@ def run(args) -> int:
                       flush=True)
 
     try:
-        with _stop_on_sigterm():
+        with stop_on_sigterm():
             _run_all(runs, out, args.resume, quiet, jobs, record)
     except KeyboardInterrupt:
         write_table(out, runs, rows, keys)
@@ -491,38 +489,15 @@ def _run_all(runs: list[dict], out: Path, resume: bool, quiet: bool, jobs: int,
     if jobs <= 1 or len(runs) <= 1:
         for planned in runs:
             record(planned, _run_one(planned, out, resume, None, quiet))
-    else:
-        _run_parallel(runs, out, resume, quiet, jobs, record)
+        return
+    import numba
 
+    from mesolab.lattice.workers import run_in_workers
 
-@contextlib.contextmanager
-def _stop_on_sigterm():
-    """SIGTERM as an interruption of the sweep, between runs too (a run's own handler
-    takes over while it runs, :class:`mesolab.core.checkpoint.Guard`). Sent to this
-    process alone (``kill PID``), it is passed on to the worker processes of
-    ``--jobs``, which save their checkpoints; sent to the process group (``timeout``),
-    the workers get it twice within a second, which they count once."""
-    import multiprocessing
-
-    def handler(signum, frame):
-        for child in multiprocessing.active_children():
-            with contextlib.suppress(OSError):
-                os.kill(child.pid, signal.SIGTERM)
-        raise KeyboardInterrupt
-
-    try:
-        previous = signal.getsignal(signal.SIGTERM)
-        if previous is signal.SIG_IGN:
-            previous = None
-        else:
-            signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave the signals alone
-        previous = None
-    try:
-        yield
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+    # every worker may use all the threads (mesolab.lattice.workers)
+    threads = numba.get_num_threads()
+    run_in_workers(_run_one, [(planned, out, resume, threads, quiet) for planned in runs],
+                   jobs, lambda index, row: record(runs[index], row))
 
 
 def _finish(out: Path, runs: list[dict], rows: dict, keys: list[str], quiet: bool) -> None:
@@ -533,32 +508,3 @@ def _finish(out: Path, runs: list[dict], rows: dict, keys: list[str], quiet: boo
     if not quiet:
         for line in _summary_lines(statistics, keys):
             print(line)
-
-
-def _run_parallel(runs: list[dict], out: Path, resume: bool, quiet: bool, jobs: int,
-                  record) -> None:
-    """Runs in ``jobs`` worker processes (spawned: a forked child of a process whose
-    OpenMP threads have run can hang). Each may use all the threads; its lattice's
-    thread chooser (:mod:`mesolab.lattice.threads`) falls back to one while the others
-    hold the cores. On Ctrl-C the workers (same process group) save their checkpoints
-    and no further run starts."""
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
-    import numba
-
-    threads = numba.get_num_threads()
-    context = multiprocessing.get_context("spawn")
-    waiting = list(runs)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        # at most one run per worker handed over: the executor queues submitted calls
-        # ahead, and a run queued so would start after an interruption had stopped the
-        # running ones (and the sweep would wait for it to finish)
-        running = {}
-        while waiting or running:
-            while waiting and len(running) < jobs:
-                planned = waiting.pop(0)
-                running[pool.submit(_run_one, planned, out, resume, threads, quiet)] = planned
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in done:
-                record(running.pop(future), future.result())

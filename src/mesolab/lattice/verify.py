@@ -36,6 +36,7 @@ from mesolab.lattice.verify_runs import (
     run_scenario,
     runs_state,
 )
+from mesolab.lattice.workers import stop_on_sigterm
 from mesolab.record.files import create_output_folder
 from mesolab.specimen.build import SpecimenConfig
 
@@ -265,12 +266,14 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
     # included, leaves one saying where its runs stand
     report()
     try:
-        if jobs <= 1 or len(names) <= 1:
-            for name in names:
-                sections[name] = run_case(CASES[name], out, name, quick)
-                report()
-        else:
-            _run_parallel(out, names, quick, jobs, sections, report)
+        # SIGTERM, between runs too, ends the suite as Ctrl-C does: a report of where it stands
+        with stop_on_sigterm():
+            if jobs <= 1 or len(names) <= 1:
+                for name in names:
+                    sections[name] = run_case(CASES[name], out, name, quick)
+                    report()
+            else:
+                _run_parallel(out, names, quick, jobs, sections, report)
     except BaseException:
         report()
         raise
@@ -282,34 +285,23 @@ def _run_cases(out: Path, names: list[str], quick: bool, jobs: int = 1) -> int:
 
 def _run_parallel(out: Path, names: list[str], quick: bool, jobs: int, sections: dict,
                   report) -> None:
-    """Cases in ``jobs`` worker processes, each free to use all the Numba threads.
-
-    Spawned, not forked: a forked child of a process whose OpenMP threads have run can
-    hang. On Ctrl-C the workers (same process group) get the interrupt too and save
-    their runs' checkpoints; the cases finished so far stay in the report.
-    """
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
+    """Cases in ``jobs`` worker processes (:func:`mesolab.lattice.workers.run_in_workers`),
+    each free to use all the Numba threads: its lattices' ThreadChooser
+    (mesolab.lattice.threads) falls back to one thread while the other workers hold the
+    cores and takes them all once it runs alone (the suite's last, 3D case). On Ctrl-C
+    the workers (same process group) get the interrupt too and save their runs'
+    checkpoints, no further case starts, and the cases finished so far stay in the
+    report."""
     import numba
 
-    # every worker may use all the threads: its lattices' ThreadChooser
-    # (mesolab.lattice.threads) falls back to one thread while the other workers hold
-    # the cores and takes them all once it runs alone (the suite's last, 3D case)
+    from mesolab.lattice.workers import run_in_workers
+
     threads = numba.get_num_threads()
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        pending = {pool.submit(run_case, CASES[name], out, name, quick,
-                               _RESUME["active"], threads, _SEEDS["count"],
-                               _MESH["kind"], _QUIET["active"]): name
-                   for name in names}
-        try:
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    sections[pending.pop(future)] = future.result()
-                report()
-        except BaseException:
-            for future in pending:
-                future.cancel()
-            raise
+    arguments = [(CASES[name], out, name, quick, _RESUME["active"], threads, _SEEDS["count"],
+                  _MESH["kind"], _QUIET["active"]) for name in names]
+
+    def done(index: int, section: dict) -> None:
+        sections[names[index]] = section
+        report()
+
+    run_in_workers(run_case, arguments, jobs, done)
