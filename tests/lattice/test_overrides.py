@@ -7,7 +7,7 @@ from test_sweep import SCENARIO  # a one-phase 2 x 2 cm specimen, a second to fa
 
 from mesolab.cli import main
 from mesolab.errors import InputError
-from mesolab.lattice.overrides import (
+from mesolab.overrides import (
     apply,
     apply_all,
     parse_assignment,
@@ -97,3 +97,24 @@ def test_run_with_a_bad_set_says_so_in_one_line_and_writes_nothing(tmp_path, cap
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1 and message in error
     assert not out.exists()
+
+
+def test_the_engine_commands_take_set_too(tmp_path, capsys):
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    # fem's fitted modulus follows the one set (the field is uniform: exact)
+    out = tmp_path / "fem"
+    assert main(["fem", str(examples / "fem" / "uniaxial_extension.toml"), "--out", str(out),
+                 "--quiet", "--set", "material.young_modulus=20e9",
+                 "--set", "mesh.divisions=[8, 2, 2]"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["young_modulus"] == pytest.approx(20e9, rel=1e-3)
+    for command, example in (("dem", "dem/oedometric.toml"), ("silo", "silo/mass_flow.toml"),
+                             ("couple", "coupling/impact.toml"), ("fem", "fem/wave_free_end.toml")):
+        out = tmp_path / f"refused-{command}"
+        assert main([command, str(examples / example), "--out", str(out), "--quiet",
+                     "--set", "run.nonsense=1"]) == 2
+        error = capsys.readouterr().err.strip()
+        assert error == f"mesolab {command}: error: run.nonsense is not a known key (got 1)"
+        assert not out.exists()

@@ -235,14 +235,13 @@ def test_the_help_example_plans(monkeypatch):
     import shlex
     from pathlib import Path
 
-    from mesolab.lattice.cli import scenario_data
-    from mesolab.lattice.overrides import parse_vary
+    from mesolab.overrides import parse_vary, scenario_tables
 
     parser = argparse.ArgumentParser()
     sweep_module.add_arguments(parser)
     words = shlex.split(parser.epilog.removeprefix("example: "))[2:]   # after "mesolab sweep"
     args = parser.parse_args(words)
     monkeypatch.chdir(Path(__file__).resolve().parents[2])             # the repository
-    runs = plan_runs(scenario_data(args.scenario, args.assignments),
+    runs = plan_runs(scenario_tables(args.scenario, args.assignments),
                      [parse_vary(text) for text in args.vary])
     assert len(runs) == 10 and runs[-1]["scenario"].specimen.size == [0.05, 0.05]

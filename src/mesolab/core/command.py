@@ -1,6 +1,6 @@
 """What the scenario subcommands of engine runs share (``mesolab silo``, ``dem``, ``fem``).
 
-Each takes a scenario file, ``--out``, ``--resume`` and ``--overwrite`` (the top-level
+Each takes a scenario file, ``--out``, ``--resume``, ``--overwrite`` and ``--set`` (the top-level
 CLI adds ``--quiet`` and ``--threads``), picks its thread count, validates the scenario
 before anything is written and runs it. This module holds those steps once.
 """
@@ -12,6 +12,8 @@ import contextlib
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+
+from mesolab.overrides import add_set_argument, scenario_tables
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, command: str,
@@ -29,6 +31,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, command: str,
                         help="continue the interrupted run in --out from its checkpoint.npz")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace results already in --out")
+    add_set_argument(parser)
+
+
+def read_scenario(args: argparse.Namespace) -> dict:
+    """The scenario file's tables with the command line's ``--set`` applied."""
+    return scenario_tables(args.scenario, getattr(args, "assignments", []))
 
 
 def output_folder(args: argparse.Namespace, command: str) -> Path:

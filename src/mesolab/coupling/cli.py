@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import argparse
 
-from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
     beside_scenario,
     output_folder,
     quiet,
+    read_scenario,
     show_progress,
     thread_count,
 )
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from mesolab.coupling.scenario import load
 
     with thread_count(args, one_by_default=True):
-        scenario = load(read_toml(args.scenario))
+        scenario = load(read_scenario(args))
         scenario.solid.mesh = beside_scenario(args, scenario.solid.mesh)
         out = output_folder(args, "couple")
         summary = run_scenario(scenario, out, progress=show_progress(args),

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 
-from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
     output_folder,
     quiet,
+    read_scenario,
     show_progress,
     thread_count,
 )
@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from mesolab.dem.scenario import load
 
     with thread_count(args, one_by_default=True):
-        scenario = load(read_toml(args.scenario))
+        scenario = load(read_scenario(args))
         out = output_folder(args, "dem")
         summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))

@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import argparse
 
-from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
     beside_scenario,
     output_folder,
     quiet,
+    read_scenario,
     show_progress,
     thread_count,
 )
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from mesolab.fem.scenario import load
 
     with thread_count(args, one_by_default=True):
-        scenario = load(read_toml(args.scenario))
+        scenario = load(read_scenario(args))
         scenario.mesh.file = beside_scenario(args, scenario.mesh.file)
         out = output_folder(args, "fem")
         summary = run_scenario(scenario, out, progress=show_progress(args),

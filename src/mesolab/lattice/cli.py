@@ -6,8 +6,8 @@ import argparse
 from importlib import resources
 from pathlib import Path
 
-from mesolab.config import read_toml
 from mesolab.lattice.scenario import parse_scenario
+from mesolab.overrides import add_set_argument, scenario_tables
 
 
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,22 +19,6 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
 def add_demo_arguments(parser: argparse.ArgumentParser) -> None:
     _add_output_arguments(parser, default="mesolab-demo")
     add_set_argument(parser)
-
-
-def add_set_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        dest="assignments",
-                        help="set a scenario key, as in the file: material.p=0.6, "
-                             "specimen.size=[0.05,0.05], specimen.mesh=grid (repeatable)")
-
-
-def scenario_data(path, assignments: list[str]) -> dict:
-    """The scenario file's tables with the ``--set`` assignments applied."""
-    from mesolab.lattice.overrides import apply_all, parse_assignment
-
-    data = read_toml(path)
-    assignments = [parse_assignment(text) for text in assignments]
-    return apply_all(data, assignments)
 
 
 def _add_output_arguments(parser: argparse.ArgumentParser, default: str | None) -> None:
@@ -98,13 +82,13 @@ def _execute(scenario, out: Path, args) -> int:
 
 
 def run_scenario(args) -> int:
-    scenario = parse_scenario(scenario_data(args.scenario, args.assignments))
+    scenario = parse_scenario(scenario_tables(args.scenario, args.assignments))
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     return _execute(scenario, out, args)
 
 
 def run_demo(args) -> int:
-    scenario = parse_scenario(scenario_data(demo_scenario_path(), args.assignments))
+    scenario = parse_scenario(scenario_tables(demo_scenario_path(), args.assignments))
     out = Path(args.out)
     if not args.resume and not args.overwrite and args.out == "mesolab-demo":
         # the default folder: never refuse, pick the next free one

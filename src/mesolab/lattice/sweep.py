@@ -52,7 +52,7 @@ PROGRESS_SECONDS = 60.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from mesolab.lattice.cli import add_set_argument
+    from mesolab.overrides import add_set_argument
 
     parser.add_argument("scenario", metavar="SCENARIO.toml", help="base scenario file (TOML)")
     parser.add_argument("--vary", action="append", default=[], metavar="KEY=VALUES",
@@ -113,8 +113,8 @@ def plan_runs(base: dict, vary: list[tuple[str, list]]) -> list[dict]:
     """
     import tomli_w
 
-    from mesolab.lattice.overrides import apply
     from mesolab.lattice.scenario import parse_scenario
+    from mesolab.overrides import apply
 
     entries = [key for key, _ in vary]          # "a.b" or tied keys "a.b,c.d"
     runs, names = [], set()
@@ -402,9 +402,8 @@ def _summary_lines(statistics: list[dict], keys: list[str]) -> list[str]:
 def run(args) -> int:
     from mesolab import __version__
     from mesolab.core.checkpoint import forget_output
-    from mesolab.lattice.cli import scenario_data
-    from mesolab.lattice.overrides import parse_vary
     from mesolab.lattice.workers import stop_on_sigterm
+    from mesolab.overrides import parse_vary, scenario_tables
     from mesolab.record.files import create_output_folder, write_json
 
     if not args.vary:
@@ -418,7 +417,7 @@ def run(args) -> int:
     twice = sorted({key for key in keys if keys.count(key) > 1})
     if twice:
         raise InputError(f"--vary {twice[0]} is given twice (give all its values in one)")
-    base = scenario_data(args.scenario, args.assignments)
+    base = scenario_tables(args.scenario, args.assignments)
     fixed = {text.partition("=")[0].strip() for text in args.assignments}
     both = sorted(fixed & set(keys))
     if both:

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 
-from mesolab.config import read_toml
 from mesolab.core.command import (
     add_scenario_arguments,
     output_folder,
     quiet,
+    read_scenario,
     show_progress,
     thread_count,
 )
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     # fine-grained parallel loops (one fork/join per phase and step) lose badly when a
     # thread is descheduled, so threads are opt-in for silo runs (see THREADS_NOTE)
     with thread_count(args, one_by_default=True):
-        scenario = load(read_toml(args.scenario))
+        scenario = load(read_scenario(args))
         out = output_folder(args, "silo")
         summary = run_scenario(scenario, out, progress=show_progress(args),
                                resume=bool(args.resume), overwrite=bool(args.overwrite))

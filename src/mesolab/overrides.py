@@ -14,6 +14,7 @@ know, or a value out of range, is refused with the scenario's own one-line messa
 
 from __future__ import annotations
 
+import argparse
 import copy
 import re
 import sys
@@ -165,3 +166,18 @@ def apply_all(data: dict, assignments: list[tuple[str, object]]) -> dict:
         except InputError as error:
             raise InputError(f"--set {error}") from None
     return data
+
+
+def add_set_argument(parser: argparse.ArgumentParser) -> None:
+    """The ``--set KEY=VALUE`` option of every command that reads a scenario file."""
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        dest="assignments",
+                        help="set a scenario key, as in the file: material.p=0.6, "
+                             "specimen.size=[0.05,0.05], specimen.mesh=grid (repeatable)")
+
+
+def scenario_tables(path, assignments: list[str]) -> dict:
+    """The scenario file's tables with the ``--set`` assignments applied."""
+    from mesolab.config import read_toml
+
+    return apply_all(read_toml(path), [parse_assignment(text) for text in assignments])
