@@ -32,3 +32,38 @@ def test_example_scenario_is_valid(path):
 
         scenario = parse_scenario(data)
         assert scenario.specimen.dimension in (2, 3)
+
+
+def _readme_commands() -> list[list[str]]:
+    """The ``mesolab ...`` lines of the README's shell blocks, continuations joined and
+    comments dropped, as argument lists."""
+    import re
+    import shlex
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    commands = []
+    for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            words = shlex.split(line, comments=True)
+            while "&&" in words:            # the set-up line ends in its command
+                words = words[words.index("&&") + 1:]
+            if words[:1] == ["mesolab"]:
+                commands.append(words[1:])
+    return commands
+
+
+def test_the_readme_commands_parse_and_name_files_that_exist(monkeypatch):
+    """Each ``mesolab`` command the README shows is accepted by the parser (a renamed
+    option fails here) and every scenario file it names exists."""
+    from mesolab.cli import build_parser
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    commands = _readme_commands()
+    assert len(commands) >= 15 and ["demo"] in commands
+    for argv in commands:
+        if "--help" in argv:
+            continue
+        build_parser(argv).parse_args(argv)          # SystemExit on a bad option
+        for word in argv:
+            if word.endswith(".toml"):
+                assert Path(word).is_file(), f"README: mesolab {' '.join(argv)}: no {word}"
