@@ -121,13 +121,23 @@ def parse_vary(text: str) -> tuple[str, list]:
         if not part.strip():
             raise InputError(f"--vary {key}: an empty value in {value!r} (values are "
                              "separated by single commas)")
+        if _RANGE.fullmatch(part):
+            raise InputError(f"--vary {key}: a range A..B cannot be mixed with other "
+                             f"values (got {value.strip()}); list them all instead")
         try:
             values.append(parse_value(part))
         except InputError as error:
             raise InputError(f"--vary {key}: {error}") from None
-    if len(values) != len({repr(v) for v in values}):
-        raise InputError(f"--vary {key}: a value is given twice (got {value.strip()})")
+    for index, later in enumerate(values):
+        # equal, not the same text: 1 and 1.0 would run one scenario twice
+        if any(_same_value(earlier, later) for earlier in values[:index]):
+            raise InputError(f"--vary {key}: a value is given twice (got {value.strip()})")
     return key, values
+
+
+def _same_value(a, b) -> bool:
+    """Equal as scenario values (1 and 1.0 are; true and 1 are not)."""
+    return a == b and isinstance(a, bool) == isinstance(b, bool)
 
 
 def apply(data: dict, key: str, value) -> dict:
@@ -142,6 +152,10 @@ def apply(data: dict, key: str, value) -> dict:
         raise InputError(f"{key}: this scenario is multi-phase ([phases]); set "
                          f"phases.matrix.{parts[1]}, phases.aggregate.{parts[1]} or "
                          f"phases.bond.{parts[1]}")
+    if parts[0] == "phases" and "material" in data:
+        raise InputError(f"{key}: this scenario is one-phase ([material]); a [phases] key "
+                         "needs a multi-phase scenario file (e.g. phases.preset = "
+                         "'three-phase' in place of [material])")
     result = copy.deepcopy(data)
     table = result
     for depth, name in enumerate(parts[:-1]):

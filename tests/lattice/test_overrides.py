@@ -50,6 +50,7 @@ def test_vary_ranges_and_lists():
     for bad, message in (("specimen.seed=4..1", "A <= B"), ("material.p=0.3,,0.6", "empty"),
                          ("material.p=0.3,0.3", "twice"), ("specimen.seed=1..20000", "at most"),
                          ("specimen.seed,specimen.seed=1", "named twice"),
+                         ("material.k_l=1,1.0", "twice"), ("specimen.seed=1..3,5", "mixed"),
                          ("specimen.seed,seed=1", "table.key")):
         with pytest.raises(InputError, match=message):
             parse_vary(bad)
@@ -65,6 +66,8 @@ def test_apply_copies_creates_tables_and_refuses_what_cannot_be_meant():
         apply(data, "specimen.size.x", 1.0)
     with pytest.raises(InputError, match="multi-phase.*phases.matrix.p"):
         apply(data, "material.p", 0.3)
+    with pytest.raises(InputError, match="one-phase"):
+        apply({"material": {"p": 0.6}}, "phases.bond.eps_min", 1e-4)
     with pytest.raises(InputError, match="given twice"):
         apply_all(data, [("specimen.cell", 0.001), ("specimen.cell", 0.002)])
 

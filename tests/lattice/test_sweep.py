@@ -65,6 +65,15 @@ def test_plan_is_the_product_in_order_with_readable_folders():
     assert folder_name(["phases.bond.eps_min", "phases.matrix.eps_min"], (1e-4, 2e-3)) == \
         "phases.bond.eps_min=0.0001,phases.matrix.eps_min=0.002"
     assert folder_name(["specimen.size"], ([0.05, 0.05],)) == "size=0.05x0.05"
+    # tables and long values are named by their place in the --vary list
+    notches = [[{"x": 0.0, "y": 0.01, "width": 0.001, "depth": 0.003}], []]
+    named = plan_runs(base, [("specimen.notches", notches)])
+    assert [r["name"] for r in named] == ["notches=v1", "notches=v2"]
+    assert named[0]["scenario"].specimen.notches[0].depth == 0.003
+    # the text of a scenario does not depend on the order its keys were given in
+    swapped = {"specimen": dict(reversed(list(base["specimen"].items())))}
+    assert plan_runs(swapped, [("material.p", [0.3])])[0]["text"] == \
+        plan_runs(base, [("material.p", [0.3])])[0]["text"]
     with pytest.raises(InputError, match=r"--vary material.p=-1: material.p"):
         plan_runs(base, [("material.p", [0.3, -1])])
     # tied keys: one value for both, the folder named by the first
@@ -147,9 +156,24 @@ def test_sweep_folder_rules(scenario, tmp_path, capsys):
     assert sorted(status for _, status in calls) == ["finished"] * 2 + ["read back"] * 4
     assert {name for name, status in calls if status == "finished"} == {"p=0.3,seed=3",
                                                                        "p=0.6,seed=3"}
+    # keys set at their defaults, in either order, are the same scenario: read back
+    for sets in (["--set", "loading.max_steps=200000", "--set", "loading.fracture=true"],
+                 ["--set", "loading.fracture=true", "--set", "loading.max_steps=200000"]):
+        assert main(["sweep", str(scenario), "--out", str(out), "--quiet", "--resume",
+                     "--vary", "material.p=0.3,0.6", "--vary", "specimen.seed=1..3",
+                     *sets]) == 0
+    assert {r["status"] for r in rows(out / "sweep.csv")} == {"read back"}
+    # --resume adds runs, it does not drop them (nor rename them by another --vary order)
+    for narrower in (["--vary", "material.p=0.3", "--vary", "specimen.seed=1..3"],
+                     ["--vary", "specimen.seed=1..3", "--vary", "material.p=0.3,0.6"]):
+        assert main(["sweep", str(scenario), "--out", str(out), "--quiet", "--resume",
+                     *narrower]) == 2
+        assert "is not in this plan" in capsys.readouterr().err
     # --resume with another scenario would replace its runs: refused, nothing changed
     table = (out / "sweep.csv").read_bytes()
-    assert sweep(scenario, out, "--resume", "--set", "loading.max_strain=0.002") == 2
+    assert main(["sweep", str(scenario), "--out", str(out), "--quiet", "--resume",
+                 "--vary", "material.p=0.3,0.6", "--vary", "specimen.seed=1..3",
+                 "--set", "loading.max_strain=0.002"]) == 2
     assert "holds a run of another scenario" in capsys.readouterr().err
     assert (out / "sweep.csv").read_bytes() == table
     # --overwrite replaces the earlier sweep, its run folders included
@@ -178,6 +202,38 @@ def test_dry_run_lists_the_runs_and_writes_nothing(scenario, tmp_path, capsys):
     assert lines[0] == f"{out / 'p=0.3,seed=1'}: material.p=0.3, specimen.seed=1"
     assert len(lines) == 5 and "4 run(s) planned" in lines[-1]
     assert not out.exists()
+    # and judges the folder as the sweep would
+    (out).mkdir()
+    (out / "sweep.json").write_text("{}")
+    assert sweep(scenario, out, "--dry-run") == 2
+    assert "already holds a sweep" in capsys.readouterr().err
+
+
+def test_a_fresh_run_in_a_folder_first_removes_the_earlier_summary(tmp_path, monkeypatch):
+    """Interrupted before its own summary, a run of a changed scenario must not leave
+    the earlier summary beside its scenario.toml: a resume would read it back as its."""
+    import tomllib
+
+    from mesolab.lattice import runner
+    from mesolab.lattice.folder_run import run_in_folder
+    from mesolab.lattice.scenario import parse_scenario
+
+    data = tomllib.loads(SCENARIO)
+    first, second = sweep_module.canonical_toml(data), None
+    out = tmp_path / "run"
+    run_in_folder(first, parse_scenario(data), out, resume=True)
+    assert (out / "summary.json").exists()
+    data["material"]["p"] = 0.3
+    second = sweep_module.canonical_toml(data)
+
+    def interrupted(self, resume=False):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner.LatticeRun, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_in_folder(second, parse_scenario(data), out, resume=True)
+    assert (out / "scenario.toml").read_text() == second
+    assert not (out / "summary.json").exists()
 
 
 def test_a_run_that_cannot_be_built_is_recorded_and_the_others_go_on(tmp_path, capsys):

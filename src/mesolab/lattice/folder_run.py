@@ -2,17 +2,24 @@
 of ``mesolab verify`` and ``mesolab sweep``, which run many.
 
 The folder holds ``scenario.toml`` (the text that ran) beside the run's results. Asked to
-resume, a folder whose ``scenario.toml`` is the same text is not run again: a finished
-run (``summary.json``) is read back, an interrupted one continues from its checkpoint,
-bit-identical to an uninterrupted run. Any other folder is run afresh.
+resume, a folder whose ``scenario.toml`` is the same scenario (:func:`same_scenario`) is
+not run again: a finished run (``summary.json``) is read back, an interrupted one
+continues from its checkpoint, bit-identical to an uninterrupted run. Any other folder
+is run afresh.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 
 def read_summary(out: Path) -> dict:
@@ -26,6 +33,25 @@ def read_summary(out: Path) -> dict:
 def read_curve(out: Path) -> np.ndarray:
     """The rows of a run's ``curve.csv`` (2D even for a single row)."""
     return np.loadtxt(Path(out) / "curve.csv", delimiter=",", skiprows=1, ndmin=2)
+
+
+def same_scenario(out: Path, text: str, scenario) -> bool:
+    """Whether ``out/scenario.toml`` is the scenario ``text`` (parsed: ``scenario``): the
+    same text, or a text that validates to the same scenario (keys in another order, a
+    key given at its default)."""
+    from mesolab.core.checkpoint import scenario_echo
+    from mesolab.lattice.scenario import parse_scenario
+
+    path = Path(out) / "scenario.toml"
+    if not path.is_file():
+        return False
+    earlier = path.read_text()
+    if earlier == text:
+        return True
+    try:
+        return scenario_echo(parse_scenario(tomllib.loads(earlier))) == scenario_echo(scenario)
+    except Exception:  # unreadable or no longer valid: not the same scenario
+        return False
 
 
 def run_in_folder(text: str, scenario, out: Path, *, resume: bool, progress=None,
@@ -59,7 +85,7 @@ def run_in_folder(text: str, scenario, out: Path, *, resume: bool, progress=None
     from mesolab.lattice.setup_from_scenario import materials_and_phases
 
     out = Path(out)
-    same = (out / "scenario.toml").exists() and (out / "scenario.toml").read_text() == text
+    same = same_scenario(out, text, scenario)
     if resume and same and (out / "summary.json").exists():
         return read_summary(out), True
     resume = resume and same and (out / "checkpoint.npz").exists()
@@ -68,6 +94,10 @@ def run_in_folder(text: str, scenario, out: Path, *, resume: bool, progress=None
     specimen, materials, phase = materials_and_phases(scenario)
     out.mkdir(parents=True, exist_ok=True)
     if not resume:
+        # the earlier run's summary goes first: a fresh run interrupted before its own
+        # summary must not leave the new scenario.toml beside the old summary.json,
+        # which the next resume would read back as this scenario's result
+        (out / "summary.json").unlink(missing_ok=True)
         (out / "scenario.toml").write_text(text)
     prepare_output(out, resume=resume, overwrite=not resume)
     run = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,

@@ -190,7 +190,8 @@ class LatticeRun(ForceTests):
         meta = json.loads(str(arrays.pop("meta")))
         if meta["scenario"] != self._echo():
             raise InputError(f"{str(self.out / 'checkpoint.npz')!r} was written by a "
-                             "different scenario; resume with the same file")
+                             "different scenario; resume with the same file and the "
+                             "same --set options")
         rows = arrays.pop("rows")
         broken = arrays.pop("broken_rows")
         forces = arrays.pop("force_rows", np.zeros((0, 0)))

@@ -42,13 +42,18 @@ SEED_KEYS = ("specimen.seed", "aggregates.seed")
 PLAN, TABLE, STATS, FIGURE = "sweep.json", "sweep.csv", "sweep_stats.csv", "sweep.png"
 #: numbers of summary.json in the table, in this order, where the runs report them
 SUMMARY_COLUMNS = ("peak_stress", "strain_at_peak", "young_modulus", "poisson_ratio",
-                   "peak_force", "peak_torque", "broken_beams", "steps", "stop_reason",
-                   "wall_time_s")
+                   "peak_force", "deflection_at_peak", "cmod_at_peak",
+                   "tension_displacement_at_peak", "shear_force_held_mean", "peak_torque",
+                   "twist_at_peak", "broken_beams", "steps", "stop_reason", "wall_time_s")
 #: the numbers the group statistics are taken of (where the runs report them)
 STATISTICS = ("peak_stress", "strain_at_peak", "energy_ductility", "young_modulus",
               "peak_force", "peak_torque")
 #: wall time between a running run's progress lines, s
 PROGRESS_SECONDS = 60.0
+#: a value longer than this is named in its run's folder by its place in its --vary list
+NAME_VALUE_CHARACTERS = 40
+#: the longest run folder name (file systems allow 255 bytes)
+NAME_CHARACTERS = 200
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -93,32 +98,62 @@ def _value_text(value) -> str:
 def _short_names(keys: list[str]) -> list[str]:
     """Each key's last part (``seed``), or the whole key where two would share it."""
     last = [key.rsplit(".", 1)[-1] for key in keys]
-    return [short if last.count(short) == 1 else key for key, short in zip(keys, last, strict=True)]
+    return [short if last.count(short) == 1 else key
+            for key, short in zip(keys, last, strict=True)]
 
 
-def folder_name(keys: list[str], values: tuple) -> str:
+def _name_text(value, position: int) -> str:
+    """A value as its folder name shows it; a table, or a value longer than
+    :data:`NAME_VALUE_CHARACTERS`, by its place in its ``--vary`` list (``v2``)."""
+    text = _value_text(value)
+    tables = isinstance(value, dict) or (isinstance(value, (list, tuple))
+                                         and any(isinstance(v, dict) for v in value))
+    return f"v{position + 1}" if tables or not text or len(text) > NAME_VALUE_CHARACTERS else text
+
+
+def folder_name(keys: list[str], values: tuple, positions: tuple | None = None) -> str:
     """A run's folder: ``fraction=0.3,seed=2`` (characters other than letters, digits and
-    ``.+-_`` become ``_``), so that a sweep extended under ``--resume`` finds its runs."""
-    parts = [f"{short}={_value_text(value)}" for short, value in zip(_short_names(keys), values, strict=True)]
+    ``.+-_`` become ``_``), so that a sweep extended under ``--resume`` finds its runs.
+    ``positions`` are the values' places in their ``--vary`` lists, which name a table or
+    a long value (``notches=v2``)."""
+    positions = positions if positions is not None else (0,) * len(values)
+    parts = [f"{short}={_name_text(value, position)}" for short, value, position
+             in zip(_short_names(keys), values, positions, strict=True)]
     return re.sub(r"[^A-Za-z0-9.+\-_=,]", "_", ",".join(parts))
+
+
+def canonical_toml(data: dict) -> str:
+    """The scenario as TOML with every table's keys sorted: the same scenario gives the
+    same text whatever the order of the file's keys or of ``--set``, so that
+    ``--resume`` recognises its runs."""
+    import tomli_w
+
+    def ordered(value):
+        if isinstance(value, dict):
+            return {key: ordered(value[key]) for key in sorted(value)}
+        if isinstance(value, list):
+            return [ordered(item) for item in value]
+        return value
+
+    return tomli_w.dumps(ordered(data))
 
 
 def plan_runs(base: dict, vary: list[tuple[str, list]]) -> list[dict]:
     """Every combination of the varied values applied to ``base``, each validated.
 
     Returns a list of ``{"name", "values", "data", "text", "scenario"}``: the folder
-    name, the varied values by key, the scenario tables, their TOML text and the parsed
-    scenario. A combination the scenario refuses is refused here, before anything runs,
-    with the values that made it.
+    name, the varied values by key, the scenario tables, their TOML text
+    (:func:`canonical_toml`) and the parsed scenario. A combination the scenario refuses
+    is refused here, before anything runs, with the values that made it.
     """
-    import tomli_w
-
     from mesolab.lattice.scenario import parse_scenario
     from mesolab.overrides import apply
 
     entries = [key for key, _ in vary]          # "a.b" or tied keys "a.b,c.d"
     runs, names = [], set()
-    for combination in itertools.product(*(values for _, values in vary)):
+    for pairs in itertools.product(*(list(enumerate(values)) for _, values in vary)):
+        positions = tuple(position for position, _ in pairs)
+        combination = tuple(value for _, value in pairs)
         values = {key: value for entry, value in zip(entries, combination, strict=True)
                   for key in entry.split(",")}
         data = base
@@ -131,12 +166,16 @@ def plan_runs(base: dict, vary: list[tuple[str, list]]) -> list[dict]:
         except InputError as error:
             raise InputError(f"--vary {given}: {error}") from None
         # tied keys are named by the first
-        name = folder_name([entry.split(",")[0] for entry in entries], combination)
+        name = folder_name([entry.split(",")[0] for entry in entries], combination, positions)
         if name in names:  # two values that read alike once made file-safe
             name = f"{name},run={len(runs) + 1}"
+        if len(name) > NAME_CHARACTERS:
+            raise InputError(f"--vary: the run folder name {name[:40]!r}... would be "
+                             f"{len(name)} characters long (at most {NAME_CHARACTERS}); "
+                             "vary fewer keys at once")
         names.add(name)
         runs.append({"name": name, "values": values, "data": data,
-                     "text": tomli_w.dumps(data), "scenario": scenario})
+                     "text": canonical_toml(data), "scenario": scenario})
     return runs
 
 
@@ -159,10 +198,21 @@ def _check_folder(out: Path, runs: list[dict], resume: bool, overwrite: bool) ->
         if not (out / PLAN).exists():
             raise InputError(f"--resume needs {str(out / PLAN)!r}, which does not exist "
                              "(run the sweep without --resume first)")
+        # a resumed sweep may add runs, not drop them: the plan is rewritten, and an
+        # earlier run left out of it would vanish from the table and be forgotten by a
+        # later --overwrite
+        planned = {run["name"] for run in runs}
+        left_out = [name for name in _earlier_runs(out) if name not in planned]
+        if left_out:
+            raise InputError(f"--resume: the earlier sweep's run {left_out[0]!r} is not in "
+                             f"this plan ({len(left_out)} left out; --resume adds runs, it "
+                             "does not drop them: give the earlier --vary values, in the "
+                             "earlier order, or another --out)")
+        from mesolab.lattice.folder_run import same_scenario
+
         for name in held:
-            text = out / name / "scenario.toml"
             run = next(r for r in runs if r["name"] == name)
-            if not text.exists() or text.read_text() != run["text"]:
+            if not same_scenario(out / name, run["text"], run["scenario"]):
                 raise InputError(f"--resume: {str(out / name)!r} holds a run of another "
                                  "scenario (its scenario.toml differs: --set or the base "
                                  "file changed); use --overwrite or another --out")
@@ -172,22 +222,26 @@ def _check_folder(out: Path, runs: list[dict], resume: bool, overwrite: bool) ->
                          "to continue it, --overwrite, or another folder")
 
 
+def _earlier_runs(out: Path) -> list[str]:
+    """The run folders an earlier ``sweep.json`` in ``out`` lists (none if unreadable);
+    only plain names inside ``out``: a hand-edited plan cannot reach outside it."""
+    import json
+
+    try:
+        earlier = json.loads((out / PLAN).read_text())
+        names = [str(run["name"]) for run in earlier.get("runs", [])]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return []
+    return [name for name in names if name and "/" not in name and "\\" not in name
+            and name not in (".", "..")]
+
+
 def _remove_earlier(out: Path) -> None:
     """Under ``--overwrite``: the earlier sweep's own files and run folders (those its
     plan lists), nothing else in the folder."""
-    import json
-
-    if (out / PLAN).exists():
-        try:
-            earlier = json.loads((out / PLAN).read_text())
-            names = [run["name"] for run in earlier.get("runs", [])]
-        except (ValueError, KeyError, TypeError):
-            names = []
-        for name in names:
-            folder = out / name
-            # only a plain folder name inside out: a hand-edited plan cannot reach outside
-            if name and "/" not in name and name not in (".", "..") and folder.is_dir():
-                shutil.rmtree(folder)
+    for name in _earlier_runs(out):
+        if (out / name).is_dir():
+            shutil.rmtree(out / name)
     for name in (PLAN, TABLE, STATS, FIGURE):
         (out / name).unlink(missing_ok=True)
 
@@ -247,8 +301,14 @@ def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[s
     table = []
     for run in runs:
         folder = out / run["name"]
-        waiting = ("interrupted" if (folder / "checkpoint.npz").exists()
-                   and not (folder / "summary.json").exists() else "not run")
+        if (folder / "summary.json").exists():
+            # finished but not tabulated here (it ended while an interruption stopped
+            # the workers): --resume reads it back
+            waiting = "finished, not read"
+        elif (folder / "checkpoint.npz").exists():
+            waiting = "interrupted"
+        else:
+            waiting = "not run"
         row = rows.get(run["name"], {"status": waiting})
         table.append([run["name"], *(_value_text(run["values"][k]) for k in keys),
                       row["status"], *(_cell(row.get(c)) for c in columns),
@@ -359,8 +419,9 @@ def plot(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[str],
     numeric = (len(grouping) == 1 and all(isinstance(run["values"][grouping[0]], (int, float))
                                           and not isinstance(run["values"][grouping[0]], bool)
                                           for run in runs))
-    positions = ([float(run_values) for run_values in
-                  dict.fromkeys(run["values"][grouping[0]] for run in runs)]
+    # one position per group, read from the group itself (a second de-duplication of
+    # the values could merge groups that differ, or split equal ones)
+    positions = ([float(entry["values"][grouping[0]]) for entry in statistics]
                  if numeric else list(range(len(statistics))))
     peaks.errorbar(positions, means, yerr=np.nan_to_num(errors), fmt="o-", capsize=4)
     if numeric:
@@ -425,7 +486,9 @@ def run(args) -> int:
     runs = plan_runs(base, vary)
     out = Path(args.out) if args.out else Path("runs") / f"{Path(args.scenario).stem}-sweep"
     if getattr(args, "dry_run", False):
-        # every combination is validated by now: what would run, and where
+        # every combination is validated by now, and the folder judged: what would run,
+        # and where
+        _check_folder(out, runs, args.resume, args.overwrite)
         for planned in runs:
             values = ", ".join(f"{k}={_value_text(v)}" for k, v in planned["values"].items())
             print(f"{out / planned['name']}: {values}")
