@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from mesolab.errors import InputError
+from mesolab.record.files import finite_or_none
 
 #: the keys that only change the random lattice or aggregates: a group's repetitions
 SEED_KEYS = ("specimen.seed", "aggregates.seed")
@@ -48,6 +49,8 @@ SUMMARY_COLUMNS = ("peak_stress", "strain_at_peak", "young_modulus", "poisson_ra
 #: the numbers the group statistics are taken of (where the runs report them)
 STATISTICS = ("peak_stress", "strain_at_peak", "energy_ductility", "young_modulus",
               "peak_force", "peak_torque")
+#: the statuses of a run whose results are in the table
+DONE = ("finished", "read back")
 #: wall time between a running run's progress lines, s
 PROGRESS_SECONDS = 60.0
 #: a value longer than this is named in its run's folder by its place in its --vary list
@@ -210,8 +213,9 @@ def _check_folder(out: Path, runs: list[dict], resume: bool, overwrite: bool) ->
                              "earlier order, or another --out)")
         from mesolab.lattice.folder_run import same_scenario
 
+        by_name = {run["name"]: run for run in runs}
         for name in held:
-            run = next(r for r in runs if r["name"] == name)
+            run = by_name[name]
             if not same_scenario(out / name, run["text"], run["scenario"]):
                 raise InputError(f"--resume: {str(out / name)!r} holds a run of another "
                                  "scenario (its scenario.toml differs: --set or the base "
@@ -254,11 +258,9 @@ def _run_one(run: dict, out: Path, resume: bool, threads: int | None, quiet: boo
     from mesolab.lattice.cli import peak_words
     from mesolab.lattice.folder_run import read_curve, run_in_folder
     from mesolab.lattice.progress import ProgressLines
+    from mesolab.lattice.workers import use_threads
 
-    if threads is not None:
-        import numba
-
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    use_threads(threads)
     folder = out / run["name"]
     lines = None if quiet else ProgressLines(run["name"], PROGRESS_SECONDS, stream=sys.stdout,
                                              prefix="mesolab sweep")
@@ -277,13 +279,6 @@ def _run_one(run: dict, out: Path, resume: bool, threads: int | None, quiet: boo
 
 
 # -- the table, the statistics, the figure ------------------------------------------------
-
-def _cell(value):
-    """A table cell: empty for a missing or unmeasured number."""
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return None
-    return value
-
 
 def _columns(rows: list[dict]) -> list[str]:
     present = set().union(*rows) if rows else set()
@@ -311,7 +306,7 @@ def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[s
             waiting = "not run"
         row = rows.get(run["name"], {"status": waiting})
         table.append([run["name"], *(_value_text(run["values"][k]) for k in keys),
-                      row["status"], *(_cell(row.get(c)) for c in columns),
+                      row["status"], *(finite_or_none(row.get(c)) for c in columns),
                       row.get("error")])
     write_csv(out / TABLE, header, table)
 
@@ -330,16 +325,16 @@ def group_statistics(runs: list[dict], rows: dict[str, dict], keys: list[str]) -
     for run in runs:
         label = tuple(_value_text(run["values"][k]) for k in grouping)
         groups.setdefault(label, []).append(rows.get(run["name"], {"status": "not run"}))
-    done = [row for row in rows.values() if row.get("status") in ("finished", "read back")]
+    done = [row for row in rows.values() if row.get("status") in DONE]
     measured = [m for m in STATISTICS if any(m in row for row in done)]
     result = []
     for label, members in groups.items():
-        finished = [row for row in members if row.get("status") in ("finished", "read back")]
+        finished = [row for row in members if row.get("status") in DONE]
         entry = {"values": dict(zip(grouping, label, strict=True)), "runs": len(members),
                  "finished": len(finished)}
         for metric in measured:
             values = np.array([row[metric] for row in finished if metric in row
-                               and _cell(row[metric]) is not None], dtype=float)
+                               and finite_or_none(row[metric]) is not None], dtype=float)
             n = len(values)
             std = float(np.std(values, ddof=1)) if n >= 2 else float("nan")
             entry[metric] = {"n": n, "mean": float(np.mean(values)) if n else float("nan"),
@@ -353,10 +348,10 @@ def write_statistics(out: Path, statistics: list[dict], keys: list[str]) -> None
 
     grouping = group_keys(keys)
     metrics = [m for m in STATISTICS if statistics and m in statistics[0]]
-    header = [*grouping, "runs", "finished",
-              *(f"{m}_{part}" for m in metrics for part in ("n", "mean", "std", "sem"))]
+    parts = ("n", "mean", "std", "sem")
+    header = [*grouping, "runs", "finished", *(f"{m}_{part}" for m in metrics for part in parts)]
     table = [[*(entry["values"][k] for k in grouping), entry["runs"], entry["finished"],
-              *(_cell(entry[m][part]) for m in metrics for part in ("n", "mean", "std", "sem"))]
+              *(finite_or_none(entry[m][part]) for m in metrics for part in parts)]
              for entry in statistics]
     write_csv(out / STATS, header, table)
 
@@ -384,7 +379,7 @@ def plot(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[str],
 
     grouping = group_keys(keys)
     finished = [run for run in runs
-                if rows.get(run["name"], {}).get("status") in ("finished", "read back")]
+                if rows.get(run["name"], {}).get("status") in DONE]
     if not finished:
         return False
     labels = list(dict.fromkeys(", ".join(f"{k}={_value_text(run['values'][k])}"
@@ -485,16 +480,15 @@ def run(args) -> int:
         raise InputError(f"{both[0]} is given to both --set and --vary")
     runs = plan_runs(base, vary)
     out = Path(args.out) if args.out else Path("runs") / f"{Path(args.scenario).stem}-sweep"
+    _check_folder(out, runs, args.resume, args.overwrite)
     if getattr(args, "dry_run", False):
         # every combination is validated by now, and the folder judged: what would run,
         # and where
-        _check_folder(out, runs, args.resume, args.overwrite)
         for planned in runs:
             values = ", ".join(f"{k}={_value_text(v)}" for k, v in planned["values"].items())
             print(f"{out / planned['name']}: {values}")
         print(f"mesolab sweep: {len(runs)} run(s) planned; nothing was written (--dry-run)")
         return 0
-    _check_folder(out, runs, args.resume, args.overwrite)
     create_output_folder(out)
     if args.overwrite:
         _remove_earlier(out)
@@ -534,7 +528,6 @@ def run(args) -> int:
               f"(table {out / TABLE}); run the same command with --resume to continue "
               "(interrupted runs go on from their checkpoints)", file=sys.stderr)
         return 130
-    write_table(out, runs, rows, keys)
     _finish(out, runs, rows, keys, quiet=quiet)
     if not quiet:
         print(f"mesolab sweep: {len(runs)} run(s) in {time.perf_counter() - started:.0f} s; "

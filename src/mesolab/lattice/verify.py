@@ -36,7 +36,7 @@ from mesolab.lattice.verify_runs import (
     run_scenario,
     runs_state,
 )
-from mesolab.lattice.workers import stop_on_sigterm
+from mesolab.lattice.workers import stop_on_sigterm, use_threads
 from mesolab.record.files import create_output_folder
 from mesolab.specimen.build import SpecimenConfig
 
@@ -174,10 +174,7 @@ def run_case(function, out: Path, name: str, quick: bool, resume: bool = False,
     ``mesh`` the mesh of its lattices (``--mesh``; None keeps the one set), ``quiet``
     whether it prints no progress (``--quiet``; None keeps the one set).
     """
-    if threads is not None:
-        import numba
-
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    use_threads(threads)
     _RESUME.update(active=bool(resume) or _RESUME["active"], reused=0)
     if seeds is not None:
         _SEEDS["count"] = seeds

@@ -15,6 +15,15 @@ import signal
 from collections.abc import Callable, Sequence
 
 
+def use_threads(threads: int | None) -> None:
+    """A worker's Numba threads: ``threads`` (at most the cores Numba sees, at least
+    one), or unchanged for None."""
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+
+
 def run_in_workers(function: Callable, arguments: Sequence[tuple], jobs: int,
                    done: Callable[[int, object], None]) -> None:
     """``function(*arguments[i])`` for every i in ``jobs`` worker processes; ``done(i,
