@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from mesolab import __version__
@@ -42,7 +43,8 @@ examples:
   mesolab couple examples/coupling/impact.toml --out couple
   mesolab bench
 
-Exit status: 0 success, 2 bad input (one-line message), 1 internal failure.
+Exit status: 0 success, 2 bad input (one-line message), 1 internal failure,
+130 interrupted (Ctrl-C), 141 the output pipe closed (`| head`).
 """
 
 # subcommand -> module exposing add_arguments(parser) and run(args) -> int
@@ -172,6 +174,12 @@ def main(argv: list[str] | None = None) -> int:
                     else "no results were written")
         print(f"\nmesolab {args.command}: interrupted; {note}", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of stdout has gone (`mesolab sweep --dry-run | head`): stop quietly,
+        # as Unix tools do, with the shell's status for SIGPIPE; stdout is pointed at
+        # devnull so that Python's flush at exit cannot raise the same error again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + 13
     finally:
         checkpoint = sys.modules.get("mesolab.core.checkpoint")
         if checkpoint is not None:
