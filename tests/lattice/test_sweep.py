@@ -275,6 +275,25 @@ def test_an_interrupted_sweep_keeps_its_finished_runs_and_resumes(scenario, tmp_
                                                              "finished", "finished"]
 
 
+def test_the_table_shows_the_run_under_way_as_running(scenario, tmp_path, monkeypatch):
+    # a run under way has a checkpoint, which alone would read as "interrupted"
+    out = tmp_path / "study"
+    original = sweep_module._run_one
+    seen = []
+
+    def looking(run, *args):
+        seen.append([r["status"] for r in rows(out / "sweep.csv")])
+        return original(run, *args)
+
+    monkeypatch.setattr(sweep_module, "_run_one", looking)
+    assert sweep(scenario, out) == 0
+    assert seen == [["running", "not run", "not run", "not run"],
+                    ["finished", "running", "not run", "not run"],
+                    ["finished", "finished", "running", "not run"],
+                    ["finished", "finished", "finished", "running"]]
+    assert [r["status"] for r in rows(out / "sweep.csv")] == ["finished"] * 4
+
+
 def test_jobs_do_not_change_the_results(scenario, tmp_path):
     serial, parallel = tmp_path / "serial", tmp_path / "parallel"
     assert sweep(scenario, serial) == 0

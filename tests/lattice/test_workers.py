@@ -24,6 +24,23 @@ def test_every_call_comes_back_with_its_index(tmp_path):
     assert results == {i: i * 10 for i in range(5)}
 
 
+def test_each_call_is_said_started_before_it_ends_and_at_most_jobs_run_at_once(tmp_path):
+    events = []
+    run_in_workers(_task, [(tmp_path, i, 0.2) for i in range(5)], 2,
+                   lambda i, r: events.append(("done", i)),
+                   started=lambda i: events.append(("started", i)))
+    assert sorted(events) == sorted([("started", i) for i in range(5)] +
+                                    [("done", i) for i in range(5)])
+    under_way = set()
+    for event, index in events:
+        if event == "started":
+            under_way.add(index)
+            assert len(under_way) <= 2
+        else:
+            assert index in under_way                 # said started before it ended
+            under_way.remove(index)
+
+
 def test_no_call_starts_after_an_interruption(tmp_path):
     # the first call ends at once, the second later; the interruption comes with the
     # first result. A call queued ahead in the executor (as all were, once) would start

@@ -16,7 +16,8 @@ the usual results). The sweep's folder gets
   deviation and standard error over the group's seeds;
 * ``sweep.png``: every run's curve, coloured by group, and the peak against the group.
 
-The table is rewritten after every run, so an interrupted sweep keeps every run it
+The table is rewritten as every run starts (it shows as running) and ends, so an
+interrupted sweep keeps every run it
 finished; ``--resume`` reads the finished runs back, continues the interrupted ones
 from their checkpoints and runs the rest. A run whose specimen cannot be built (e.g.
 aggregates that do not fit) is recorded as failed and the others go on.
@@ -286,8 +287,10 @@ def _columns(rows: list[dict]) -> list[str]:
     return numbers[:2] + ["energy_ductility"] + numbers[2:]
 
 
-def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[str]) -> None:
-    """``sweep.csv``: every planned run, finished or not, in plan order."""
+def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[str],
+                running: frozenset[str] | set[str] = frozenset()) -> None:
+    """``sweep.csv``: every planned run, finished or not, in plan order; ``running``
+    names the runs under way now (their checkpoints would read as interrupted)."""
     from mesolab.record.files import write_csv
 
     columns = _columns([row for row in rows.values() if "status" in row and
@@ -296,7 +299,9 @@ def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[s
     table = []
     for run in runs:
         folder = out / run["name"]
-        if (folder / "summary.json").exists():
+        if run["name"] in running:
+            waiting = "running"
+        elif (folder / "summary.json").exists():
             # finished but not tabulated here (it ended while an interruption stopped
             # the workers): --resume reads it back
             waiting = "finished, not read"
@@ -501,11 +506,17 @@ def run(args) -> int:
         counts = ", ".join(f"{key}: {len(values)} value(s)" for key, values in vary)
         print(f"mesolab sweep: {len(runs)} run(s) ({counts}) -> {out}", flush=True)
     rows: dict[str, dict] = {}
+    running: set[str] = set()
     started = time.perf_counter()
+
+    def start(run: dict) -> None:
+        running.add(run["name"])
+        write_table(out, runs, rows, keys, running)
 
     def record(run: dict, row: dict) -> None:
         rows[run["name"]] = row
-        write_table(out, runs, rows, keys)
+        running.discard(run["name"])
+        write_table(out, runs, rows, keys, running)
         if not quiet:
             count = f"[{len(rows)}/{len(runs)}]"
             if row["status"] == "failed":
@@ -519,7 +530,7 @@ def run(args) -> int:
 
     try:
         with stop_on_sigterm():
-            _run_all(runs, out, args.resume, quiet, jobs, record)
+            _run_all(runs, out, args.resume, quiet, jobs, start, record)
     except KeyboardInterrupt:
         write_table(out, runs, rows, keys)
         _finish(out, runs, rows, keys, quiet=True)
@@ -540,9 +551,10 @@ def run(args) -> int:
 
 
 def _run_all(runs: list[dict], out: Path, resume: bool, quiet: bool, jobs: int,
-             record) -> None:
+             start, record) -> None:
     if jobs <= 1 or len(runs) <= 1:
         for planned in runs:
+            start(planned)
             record(planned, _run_one(planned, out, resume, None, quiet))
         return
     import numba
@@ -552,7 +564,8 @@ def _run_all(runs: list[dict], out: Path, resume: bool, quiet: bool, jobs: int,
     # every worker may use all the threads (mesolab.lattice.workers)
     threads = numba.get_num_threads()
     run_in_workers(_run_one, [(planned, out, resume, threads, quiet) for planned in runs],
-                   jobs, lambda index, row: record(runs[index], row))
+                   jobs, lambda index, row: record(runs[index], row),
+                   started=lambda index: start(runs[index]))
 
 
 def _finish(out: Path, runs: list[dict], rows: dict, keys: list[str], quiet: bool) -> None:

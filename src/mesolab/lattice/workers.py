@@ -25,9 +25,11 @@ def use_threads(threads: int | None) -> None:
 
 
 def run_in_workers(function: Callable, arguments: Sequence[tuple], jobs: int,
-                   done: Callable[[int, object], None]) -> None:
+                   done: Callable[[int, object], None],
+                   started: Callable[[int], None] | None = None) -> None:
     """``function(*arguments[i])`` for every i in ``jobs`` worker processes; ``done(i,
-    result)`` in this process as each finishes (in the order they finish).
+    result)`` in this process as each finishes (in the order they finish), and
+    ``started(i)``, if given, as each is handed to a worker.
 
     At most one call per worker is handed over at a time. The executor queues submitted
     calls ahead of its workers, and a call queued so cannot be cancelled: after an
@@ -47,6 +49,8 @@ def run_in_workers(function: Callable, arguments: Sequence[tuple], jobs: int,
             while waiting and len(running) < jobs:
                 index = waiting.pop(0)
                 running[pool.submit(function, *arguments[index])] = index
+                if started is not None:
+                    started(index)
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
                 done(running.pop(future), future.result())
