@@ -17,9 +17,8 @@ the usual results). The sweep's folder gets
 * ``sweep.png``: every run's curve, coloured by group, and the peak against the group.
 
 The table is rewritten as every run starts (it shows as running) and ends, so an
-interrupted sweep keeps every run it
-finished; ``--resume`` reads the finished runs back, continues the interrupted ones
-from their checkpoints and runs the rest. A run whose specimen cannot be built (e.g.
+interrupted sweep keeps every run it finished; ``--resume`` reads the finished runs
+back, continues the interrupted ones from their checkpoints and runs the rest. A run whose specimen cannot be built (e.g.
 aggregates that do not fit) is recorded as failed and the others go on.
 """
 
