@@ -56,6 +56,87 @@ def test_no_call_starts_after_an_interruption(tmp_path):
     assert started == ["started_0", "started_1"]
 
 
+def _stoppable(folder, index, seconds, wait_for):
+    """Like a lattice run in a worker: SIGTERM stops it (its Guard saves a checkpoint).
+    Waits for the file ``wait_for`` first (None: not), then runs ``seconds``; writes
+    how it ended."""
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)   # and put back, as a lattice run does
+    try:
+        (folder / f"started_{index}").write_text(str(os.getpid()))
+        while wait_for is not None and not (folder / wait_for).exists():
+            time.sleep(0.01)
+        try:
+            for _ in range(int(seconds / 0.01)):
+                time.sleep(0.01)
+        except KeyboardInterrupt:
+            (folder / f"ended_{index}").write_text("stopped")
+            return "stopped"
+        (folder / f"ended_{index}").write_text("completed")
+        return "completed"
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def test_a_failing_callback_stops_the_running_calls_instead_of_waiting_for_them(tmp_path):
+    """``done`` raising (a closed stdout, a full disk) while another call runs: that call
+    is stopped as SIGTERM stops a lattice run, not waited for (it would run 60 s here,
+    hours for a lattice run)."""
+    # the first call ends once the second is under way, with its SIGTERM handler set
+    arguments = [(tmp_path, 0, 0.0, "started_1"), (tmp_path, 1, 60.0, None)]
+
+    def done(index, result):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    with pytest.raises(BrokenPipeError):
+        run_in_workers(_stoppable, arguments, 2, done)
+    assert (tmp_path / "ended_0").read_text() == "completed"
+    assert (tmp_path / "ended_1").read_text() == "stopped"
+
+
+_STOPPED_WHILE_ONE_WORKER_WAITS = """
+import os, signal, sys
+from pathlib import Path
+from test_workers import _stoppable
+from mesolab.lattice.workers import run_in_workers, stop_on_sigterm
+
+folder = Path(sys.argv[1])
+def done(index, result):
+    # call 0's worker now waits for work (there is none), call 1's is under way
+    os.kill(os.getpid(), signal.SIGTERM)          # `kill PID` of the command
+try:
+    with stop_on_sigterm():
+        run_in_workers(_stoppable, [(folder, 0, 0.0, "started_1"), (folder, 1, 60.0, None)],
+                       2, done)
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+def test_sigterm_while_a_worker_waits_for_work_stops_the_others_and_ends(tmp_path):
+    """The last run of a sweep under way alone, the other worker waiting, and SIGTERM
+    (relayed to the workers): the waiting worker must not die holding the call queue's
+    lock, or the running one, once stopped, and the shutdown wait for ever (until
+    2026-12-24 they did: a sweep stopped so hung). In a child process, so that a hang
+    fails the test instead of stopping the suite."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    environment = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(here), os.environ.get("PYTHONPATH", "")]))
+    result = subprocess.run([sys.executable, "-c", _STOPPED_WHILE_ONE_WORKER_WAITS,
+                             str(tmp_path)], capture_output=True, text=True, timeout=120,
+                            env=environment, cwd=here)
+    assert result.stdout.strip() == "interrupted", result.stderr
+    assert (tmp_path / "ended_0").read_text() == "completed"
+    assert (tmp_path / "ended_1").read_text() == "stopped"
+    assert "Traceback" not in result.stderr
+
+
 def test_sigterm_is_an_interruption_and_the_handler_is_put_back():
     previous = signal.getsignal(signal.SIGTERM)
     with pytest.raises(KeyboardInterrupt), stop_on_sigterm():

@@ -36,24 +36,85 @@ def run_in_workers(function: Callable, arguments: Sequence[tuple], jobs: int,
     interruption (Ctrl-C reaches the workers too; they save their checkpoints and stop)
     it would start in the freed worker and this process would wait for it to finish,
     which for a lattice run can be hours. An exception in a call, or an interruption
-    here, is raised after the running calls have ended.
+    here, is raised after the running calls have ended. An exception in ``done`` or
+    ``started`` (a closed stdout, a full disk) first stops the running calls as SIGTERM
+    does (a lattice run saves its checkpoint), instead of waiting for them to finish.
+
+    In the workers, SIGINT and SIGTERM stop a call under way and are ignored between
+    calls (:func:`_worker_signals`): a worker killed while it waits for work dies holding
+    the call queue's lock, and the executor's shutdown then waits for ever on the others.
     """
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     context = multiprocessing.get_context("spawn")
     waiting = list(range(len(arguments)))
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                             initializer=_worker_signals) as pool:
         running = {}
         while waiting or running:
             while waiting and len(running) < jobs:
                 index = waiting.pop(0)
-                running[pool.submit(function, *arguments[index])] = index
+                running[pool.submit(_call, function, *arguments[index])] = index
                 if started is not None:
-                    started(index)
+                    _stopping_workers_on_error(started, index)
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for future in finished:
-                done(running.pop(future), future.result())
+                index = running.pop(future)
+                _stopping_workers_on_error(done, index, future.result())
+
+
+#: Whether this worker process is running a call (only read in worker processes).
+_BUSY = {"call": False}
+
+
+def _worker_signals() -> None:
+    """Initializer of each worker process: SIGINT and SIGTERM raise KeyboardInterrupt
+    while a call runs (a lattice run puts its own handler in place while it steps, saves
+    its checkpoint and stops) and do nothing between calls. A waiting worker has nothing
+    to stop, the executor's shutdown ends it, and killed there (SIGTERM's default) it
+    would leave the call queue's lock taken: the other workers, and this process's
+    shutdown, would then wait for ever (a sweep stopped with ``kill`` while its last run
+    ran alone hung so until 2026-12-24)."""
+    for number in (signal.SIGINT, signal.SIGTERM):
+        # a signal the process ignores stays ignored (a background job's SIGINT)
+        if signal.getsignal(number) is not signal.SIG_IGN:
+            signal.signal(number, _worker_signal)
+
+
+def _worker_signal(signum, frame) -> None:
+    if _BUSY["call"]:
+        raise KeyboardInterrupt
+
+
+def _call(function: Callable, *arguments):
+    """``function(*arguments)`` in a worker, marked as under way for its signals."""
+    _BUSY["call"] = True
+    try:
+        return function(*arguments)
+    finally:
+        _BUSY["call"] = False
+
+
+def _stopping_workers_on_error(callback: Callable, *values) -> None:
+    """``callback(*values)``; if it raises, the worker processes are told to stop first.
+    This process cannot go on then, and leaving the executor waits for the running
+    calls, which for a lattice run can be hours."""
+    try:
+        callback(*values)
+    except Exception:
+        _stop_workers()
+        raise
+
+
+def _stop_workers() -> None:
+    """SIGTERM to this process's worker processes: a lattice run in one saves its
+    checkpoint and stops (:class:`mesolab.core.checkpoint.Guard`)."""
+    import multiprocessing
+
+    for child in multiprocessing.active_children():
+        with contextlib.suppress(OSError):
+            os.kill(child.pid, signal.SIGTERM)
 
 
 @contextlib.contextmanager
@@ -65,12 +126,8 @@ def stop_on_sigterm():
     checkpoints; sent to the whole process group (``timeout``), the workers get it
     twice within a second, which they count once. A SIGTERM the process ignores stays
     ignored."""
-    import multiprocessing
-
     def handler(signum, frame):
-        for child in multiprocessing.active_children():
-            with contextlib.suppress(OSError):
-                os.kill(child.pid, signal.SIGTERM)
+        _stop_workers()
         raise KeyboardInterrupt
 
     try:
