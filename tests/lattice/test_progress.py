@@ -41,6 +41,25 @@ def test_a_line_every_interval_with_rate_and_an_upper_bound_of_the_time_left():
         ProgressLines("x", seconds=-1.0)
 
 
+class ClosedPipe(io.StringIO):
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+
+def test_a_closed_stream_stops_the_lines_not_the_run():
+    """The reader of the lines has gone (``| head``): no error reaches the run loop,
+    and no further line is tried."""
+    clock, stream = FakeClock(), ClosedPipe()
+    lines = ProgressLines("case/run", seconds=60.0, stream=stream, clock=clock)
+    lines.start(step=0, bound=1000)
+    clock.now += 61.0
+    assert not lines.update(10, lambda: "strain 1e-05", 0)
+    clock.now += 1e6
+    formatted = []
+    assert not lines.update(20, lambda: formatted.append(1) or "strain 2e-05", 0)
+    assert formatted == []                       # nothing was even formatted
+
+
 def test_the_label_keeps_its_commas():
     clock, stream = FakeClock(), io.StringIO()
     lines = ProgressLines("fraction=0.3,seed=2", seconds=0.0, stream=stream, clock=clock)

@@ -91,5 +91,12 @@ class ProgressLines:
             parts.append(f"{rate:.3g} steps/s")
             if step < self.bound:
                 parts.append(f"<= {_duration((self.bound - step) / rate)} left")
-        print(", ".join(parts), file=self.stream or sys.stderr, flush=True)
+        try:
+            print(", ".join(parts), file=self.stream or sys.stderr, flush=True)
+        except BrokenPipeError:
+            # the reader has gone (`... | head`): a status line must not stop a run of
+            # hours, nor lose the work since its last checkpoint; the lines stop, the run
+            # goes on (a sweep's own result lines end the sweep, with its checkpoints)
+            self.seconds = float("inf")
+            return False
         return True

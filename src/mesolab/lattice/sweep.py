@@ -31,6 +31,7 @@ import re
 import shutil
 import sys
 import time
+from collections.abc import Container
 from pathlib import Path
 
 import numpy as np
@@ -287,7 +288,7 @@ def _columns(rows: list[dict]) -> list[str]:
 
 
 def write_table(out: Path, runs: list[dict], rows: dict[str, dict], keys: list[str],
-                running: frozenset[str] | set[str] = frozenset()) -> None:
+                running: Container[str] = frozenset()) -> None:
     """``sweep.csv``: every planned run, finished or not, in plan order; ``running``
     names the runs under way now (their checkpoints would read as interrupted)."""
     from mesolab.record.files import write_csv
@@ -530,13 +531,19 @@ def run(args) -> int:
     try:
         with stop_on_sigterm():
             _run_all(runs, out, args.resume, quiet, jobs, start, record)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, BrokenPipeError) as stop:
+        # a closed stdout (`mesolab sweep ... | head`) ends the sweep as an interruption
+        # does: the running runs were stopped with their checkpoints, and the table says
+        # so instead of "running"
         write_table(out, runs, rows, keys)
         _finish(out, runs, rows, keys, quiet=True)
         forget_output()
-        print(f"\nmesolab sweep: interrupted; {len(rows)} of {len(runs)} run(s) finished "
+        why = "its output pipe closed" if isinstance(stop, BrokenPipeError) else "interrupted"
+        print(f"\nmesolab sweep: {why}; {len(rows)} of {len(runs)} run(s) finished "
               f"(table {out / TABLE}); run the same command with --resume to continue "
               "(interrupted runs go on from their checkpoints)", file=sys.stderr)
+        if isinstance(stop, BrokenPipeError):
+            raise  # the command line ends quietly, with the shell's status for SIGPIPE
         return 130
     _finish(out, runs, rows, keys, quiet=quiet)
     if not quiet:
