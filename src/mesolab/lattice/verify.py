@@ -69,9 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=None, metavar="N",
                         help="run the seed-sensitive cases (two_phase, tension_density, "
                              "tension_grading, size_effect with seeds 1..N instead of the "
-                             "mode's 2-3; bending and nooru_mohamed on specimens 1..N "
-                             "instead of one): their trends lie within a few seeds' "
-                             "scatter (N >= 2)")
+                             "mode's 2-3; nonlocal, bending and nooru_mohamed on "
+                             "specimens 1..N instead of one): their trends lie within "
+                             "a few seeds' scatter (N >= 2)")
     parser.add_argument("--mesh", choices=MESHES, default=None,
                         help="build every lattice of the suite with this mesh (default: "
                              "the cases' own, Delaunay); 'grid' is the thesis's "

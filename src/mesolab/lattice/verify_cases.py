@@ -2,8 +2,8 @@
 
 Sect. 5.1 (the calibration of p) is in ``verify_calibration``, its Nooru-Mohamed path
 4c in ``verify_nooru_mohamed``, Sect. 5.2 (aggregates without an interface) in
-``verify_two_phase`` and Sect. 5.7 (three-point bending) in ``verify_bending``;
-:data:`CASES` lists them all in order.
+``verify_two_phase``, Sect. 5.5 (non-local strain) in ``verify_nonlocal`` and Sect. 5.7
+(three-point bending) in ``verify_bending``; :data:`CASES` lists them all in order.
 
 A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`~mesolab.lattice.verify_bending.bending`,
@@ -11,9 +11,10 @@ A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
-statistical cases (two_phase, tension_density, tension_grading, size_effect, and
-nooru_mohamed's lattices) take their seeds from :func:`~mesolab.lattice.verify_runs.seeds_for`
-(``--seeds N``) and state each trend with its standard error.
+statistical cases (two_phase, tension_density, tension_grading, size_effect, and the
+lattices of nonlocal, bending and nooru_mohamed) take their seeds from
+:func:`~mesolab.lattice.verify_runs.seeds_for` (``--seeds N``) and state each trend with
+its standard error or, for bending and nonlocal, a sign test.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from mesolab.analysis.curves import (
 )
 from mesolab.lattice.verify_bending import case_bending
 from mesolab.lattice.verify_calibration import case_calibration
+from mesolab.lattice.verify_nonlocal import case_nonlocal
 from mesolab.lattice.verify_nooru_mohamed import case_nooru_mohamed
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import (
@@ -397,46 +399,6 @@ def case_size_effect(out: Path, quick: bool) -> dict:
                       "B = 81.89 (sand concrete, Fig. 3.19a)",
             "rows": rows, "checks": checks,
             **({"image": "size_effect.png"} if fit_ok else {})}
-
-
-def case_nonlocal(out: Path, quick: bool) -> dict:
-    # Sect. 5.5 (Figs. 5.24-5.25) is one-phase material: p = 0.6, local eps_min = 0.0002
-    # (Table 5.2 row 1), l_c = 0, g, 2g, 3g. In three-phase concrete the average mixes
-    # bond beams (eps_min 0.0005) with stiff aggregate and matrix beams, which lifts the
-    # bond's threshold, spreads the damage and turns the curve into a rising plateau cut
-    # off by max_strain, with no softening branch to measure.
-    size, cell = ((0.05, 0.05), 0.002) if quick else ((0.1, 0.1), 0.002)
-    factors = (0, 1, 2) if quick else (0, 1, 2, 3)
-    lengths = tuple(f * cell for f in factors)
-    runs = []
-    for lc in lengths:
-        data = {"specimen": {"dimension": 2, "size": list(size), "cell": cell, "seed": 1},
-                "material": {"k_l": 1.0, "p": 0.6, "eps_min": 0.0002, "young": 20e9},
-                # every 10 steps: the local specimen's drop takes ~200 steps
-                "loading": {"test": "tension", "max_strain": 0.003,
-                            "stop_at_fraction_of_peak": 0.2},
-                "output": {"every": 10, "vtk_every": 0}}
-        if lc > 0:
-            data["nonlocal"] = {"length": lc}
-        runs.append(run_scenario(data, out / f"lc_{lc * 1e3:.1f}mm"))
-    strength = [r["peak_stress"] for r in runs]
-    strain = [r["strain_at_peak"] for r in runs]
-    duct = [energy_ductility(r) for r in runs]
-    rows = [f"l_c = {f} g = {lc * 1e3:.1f} mm: peak {s / 1e6:.2f} MPa, strain at peak "
-            f"{e:.2e}, ductility (Sect. 5.1: post/pre-peak energy) {d:.3f} (strain at half "
-            f"the peak after it / strain at peak {ductility(r):.3f}), stop: "
-            f"{r['stop_reason']}"
-            for f, lc, s, e, d, r in zip(factors, lengths, strength, strain, duct, runs,
-                                         strict=True)]
-    checks = [("strength grows with l_c (Sect. 5.5)", strength[-1] > strength[0]),
-              ("peak strain grows with l_c (Sect. 5.5)", strain[-1] > strain[0]),
-              ("ductility grows with l_c (Sect. 5.5)", duct[-1] > duct[0])]
-    return {"title": "Non-local strain, one-phase material (Sect. 4.6, 5.5)",
-            "thesis": "strength, peak strain and ductility grow with l_c (10 x 10 cm, "
-                      "p = 0.6, local eps_min = 0.0002, l_c = 0, g, 2g, 3g)",
-            "rows": rows, "checks": checks,
-            "plot": [(f"l_c {lc * 1e3:.1f} mm", r) for lc, r in zip(lengths, runs,
-                                                                    strict=True)]}
 
 
 def case_compression(out: Path, quick: bool) -> dict:
