@@ -109,7 +109,7 @@ def _stopping_workers_on_error(callback: Callable, *values) -> None:
 
 def _stop_workers() -> None:
     """SIGTERM to this process's worker processes: a lattice run in one saves its
-    checkpoint and stops (:class:`mesolab.core.checkpoint.Guard`)."""
+    checkpoint and stops (its handler in :meth:`mesolab.lattice.runner.LatticeRun.run`)."""
     import multiprocessing
 
     for child in multiprocessing.active_children():
@@ -120,12 +120,12 @@ def _stop_workers() -> None:
 @contextlib.contextmanager
 def stop_on_sigterm():
     """SIGTERM as an interruption (:class:`KeyboardInterrupt`) while the block runs,
-    between runs too (a run's own handler takes over while it runs,
-    :class:`mesolab.core.checkpoint.Guard`). Sent to this process alone (``kill PID``),
-    it is passed on to the worker processes of :func:`run_in_workers`, which save their
-    checkpoints; sent to the whole process group (``timeout``), the workers get it
-    twice within a second, which they count once. A SIGTERM the process ignores stays
-    ignored."""
+    between runs too (a run's own handler takes over while it runs: the lattice
+    runner's, or :class:`mesolab.core.checkpoint.Guard`). Sent to this process alone
+    (``kill PID``), it is passed on to the worker processes of :func:`run_in_workers`,
+    which save their checkpoints; sent to the whole process group (``timeout``), the
+    workers get it twice within a second, which they count once. A SIGTERM the process
+    ignores stays ignored."""
     def handler(signum, frame):
         _stop_workers()
         raise KeyboardInterrupt
