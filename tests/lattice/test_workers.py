@@ -137,6 +137,66 @@ def test_sigterm_while_a_worker_waits_for_work_stops_the_others_and_ends(tmp_pat
     assert "Traceback" not in result.stderr
 
 
+_ORPHANED = """
+import os, sys, time
+from pathlib import Path
+from test_workers import _task
+from mesolab.lattice.workers import run_in_workers
+
+folder = Path(sys.argv[1])
+# both calls end at once; the command then waits (in done), its two workers waiting for
+# work, until the test kills it outright
+run_in_workers(_task, [(folder, 0, 0.0), (folder, 1, 0.0)], 2,
+               lambda index, result: time.sleep(120))
+"""
+
+
+def _ended(pid: int) -> bool:
+    """Whether process ``pid`` is gone or a zombie (reparented orphans may stay unreaped)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads /proc")
+def test_workers_orphaned_by_kill_minus_9_still_end_on_sigterm(tmp_path):
+    """Waiting workers ignore SIGTERM while their command lives (above); once it has
+    been killed outright they must still end on `kill`, not linger until SIGKILL."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    environment = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(here), os.environ.get("PYTHONPATH", "")]))
+    command = subprocess.Popen([sys.executable, "-c", _ORPHANED, str(tmp_path)],
+                               env=environment, cwd=here)
+    workers = []
+    try:
+        for _ in range(3000):                     # both calls ran: two workers, waiting
+            if all((tmp_path / f"started_{i}").exists() for i in (0, 1)):
+                workers = [int((tmp_path / f"started_{i}").read_text()) for i in (0, 1)]
+                break
+            time.sleep(0.01)
+        assert len(set(workers)) == 2
+        time.sleep(0.5)                           # both back in the call queue
+    finally:
+        command.kill()
+        command.wait(timeout=60)
+    for pid in workers:
+        os.kill(pid, signal.SIGTERM)
+    for _ in range(3000):
+        if all(_ended(pid) for pid in workers):
+            break
+        time.sleep(0.01)
+    lingering = [pid for pid in workers if not _ended(pid)]
+    for pid in lingering:
+        os.kill(pid, signal.SIGKILL)
+    assert not lingering
+
+
 def test_sigterm_is_an_interruption_and_the_handler_is_put_back():
     previous = signal.getsignal(signal.SIGTERM)
     with pytest.raises(KeyboardInterrupt), stop_on_sigterm():

@@ -71,11 +71,12 @@ _BUSY = {"call": False}
 def _worker_signals() -> None:
     """Initializer of each worker process: SIGINT and SIGTERM raise KeyboardInterrupt
     while a call runs (a lattice run puts its own handler in place while it steps, saves
-    its checkpoint and stops) and do nothing between calls. A waiting worker has nothing
-    to stop, the executor's shutdown ends it, and killed there (SIGTERM's default) it
-    would leave the call queue's lock taken: the other workers, and this process's
-    shutdown, would then wait for ever (a sweep stopped with ``kill`` while its last run
-    ran alone hung so until 2026-12-24)."""
+    its checkpoint and stops) and do nothing between calls, unless the process that
+    started the worker has gone (then they end it). A waiting worker has nothing to stop,
+    the executor's shutdown ends it, and killed there (SIGTERM's default) it would leave
+    the call queue's lock taken: the other workers, and this process's shutdown, would
+    then wait for ever (a sweep stopped with ``kill`` while its last run ran alone hung
+    so until 2026-12-24)."""
     for number in (signal.SIGINT, signal.SIGTERM):
         # a signal the process ignores stays ignored (a background job's SIGINT)
         if signal.getsignal(number) is not signal.SIG_IGN:
@@ -85,6 +86,13 @@ def _worker_signals() -> None:
 def _worker_signal(signum, frame) -> None:
     if _BUSY["call"]:
         raise KeyboardInterrupt
+    import multiprocessing
+
+    parent = multiprocessing.parent_process()
+    if parent is not None and not parent.is_alive():
+        # an orphan (its command was killed outright, e.g. kill -9): no queue left to
+        # keep, nothing to save, and `kill` must still end it
+        os._exit(128 + signum)
 
 
 def _call(function: Callable, *arguments):
