@@ -140,13 +140,14 @@ def test_sigterm_while_a_worker_waits_for_work_stops_the_others_and_ends(tmp_pat
 _ORPHANED = """
 import os, sys, time
 from pathlib import Path
-from test_workers import _task
+from test_workers import _stoppable
 from mesolab.lattice.workers import run_in_workers
 
 folder = Path(sys.argv[1])
-# both calls end at once; the command then waits (in done), its two workers waiting for
-# work, until the test kills it outright
-run_in_workers(_task, [(folder, 0, 0.0), (folder, 1, 0.0)], 2,
+# call 0 holds its worker until call 1 has started, so each runs in its own worker; both
+# end at once, and the command then waits (in done), its two workers waiting for work,
+# until the test kills it outright
+run_in_workers(_stoppable, [(folder, 0, 0.0, "started_1"), (folder, 1, 0.0, None)], 2,
                lambda index, result: time.sleep(120))
 """
 
@@ -171,8 +172,9 @@ def test_workers_orphaned_by_kill_minus_9_still_end_on_sigterm(tmp_path):
     here = Path(__file__).resolve().parent
     environment = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(here), os.environ.get("PYTHONPATH", "")]))
+    # stderr: the killed command's resource tracker warns of the semaphores it leaves
     command = subprocess.Popen([sys.executable, "-c", _ORPHANED, str(tmp_path)],
-                               env=environment, cwd=here)
+                               env=environment, cwd=here, stderr=subprocess.DEVNULL)
     workers = []
     try:
         for _ in range(3000):                     # both calls ran: two workers, waiting

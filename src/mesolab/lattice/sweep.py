@@ -18,8 +18,9 @@ the usual results). The sweep's folder gets
 
 The table is rewritten as every run starts (it shows as running) and ends, so an
 interrupted sweep keeps every run it finished; ``--resume`` reads the finished runs
-back, continues the interrupted ones from their checkpoints and runs the rest. A run whose specimen cannot be built (e.g.
-aggregates that do not fit) is recorded as failed and the others go on.
+back, continues the interrupted ones from their checkpoints and runs the rest. A run
+whose specimen cannot be built (e.g. aggregates that do not fit) is recorded as failed
+and the others go on.
 """
 
 from __future__ import annotations
@@ -538,11 +539,12 @@ def run(args) -> int:
         write_table(out, runs, rows, keys)
         _finish(out, runs, rows, keys, quiet=True)
         forget_output()
-        why = "its output pipe closed" if isinstance(stop, BrokenPipeError) else "interrupted"
-        print(f"\nmesolab sweep: {why}; {len(rows)} of {len(runs)} run(s) finished "
-              f"(table {out / TABLE}); run the same command with --resume to continue "
-              "(interrupted runs go on from their checkpoints)", file=sys.stderr)
-        if isinstance(stop, BrokenPipeError):
+        closed = isinstance(stop, BrokenPipeError)
+        print(f"\nmesolab sweep: {'its output pipe closed' if closed else 'interrupted'}; "
+              f"{len(rows)} of {len(runs)} run(s) finished (table {out / TABLE}); run the "
+              "same command with --resume to continue (interrupted runs go on from their "
+              "checkpoints)", file=sys.stderr)
+        if closed:
             raise  # the command line ends quietly, with the shell's status for SIGPIPE
         return 130
     _finish(out, runs, rows, keys, quiet=quiet)

@@ -10,6 +10,7 @@ results never depend on the number of jobs.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import signal
 from collections.abc import Callable, Sequence
@@ -44,7 +45,6 @@ def run_in_workers(function: Callable, arguments: Sequence[tuple], jobs: int,
     calls (:func:`_worker_signals`): a worker killed while it waits for work dies holding
     the call queue's lock, and the executor's shutdown then waits for ever on the others.
     """
-    import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     context = multiprocessing.get_context("spawn")
@@ -86,8 +86,6 @@ def _worker_signals() -> None:
 def _worker_signal(signum, frame) -> None:
     if _BUSY["call"]:
         raise KeyboardInterrupt
-    import multiprocessing
-
     parent = multiprocessing.parent_process()
     if parent is not None and not parent.is_alive():
         # an orphan (its command was killed outright, e.g. kill -9): no queue left to
@@ -118,8 +116,6 @@ def _stopping_workers_on_error(callback: Callable, *values) -> None:
 def _stop_workers() -> None:
     """SIGTERM to this process's worker processes: a lattice run in one saves its
     checkpoint and stops (its handler in :meth:`mesolab.lattice.runner.LatticeRun.run`)."""
-    import multiprocessing
-
     for child in multiprocessing.active_children():
         with contextlib.suppress(OSError):
             os.kill(child.pid, signal.SIGTERM)
