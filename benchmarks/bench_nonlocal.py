@@ -9,8 +9,9 @@ Prints, for this machine:
 1. for the 2D 10 x 10 cm lattice at g = 1 mm and l_c = 1, 2, 4 mm: neighbour pairs per
    beam, bytes per beam of the lists, build time, and seconds per evaluation of every
    beam's Eq. 4.20 (``nonlocal_strain``), i.e. neighbour terms per second, on 1 and all
-   threads; then ``removal_criterion`` with every beam's bounds inside its limits (all
-   skipped) and with every beam on a limit (none skipped: the bounds' overhead);
+   threads; then ``removal_criterion`` with every beam's block bounds inside its limits
+   (all skipped), with every beam on a limit (none skipped: the bounds' overhead), and
+   with the blocks bounding nothing but each beam's memo everything;
 2. the one-phase 5 x 5 cm tension of ``mesolab verify``'s non-local case (g = 2 mm,
    l_c = 2 g and 3 g, the thesis's 3 l_c cut-off) run to failure with the skipping on
    and off: steps, wall time and whether the two runs agree bit for bit.
@@ -23,6 +24,7 @@ import json
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 import numba
@@ -30,7 +32,7 @@ import numpy as np
 
 from mesolab.lattice import _kernels_nonlocal
 from mesolab.lattice.bench import lattice_case
-from mesolab.lattice.nonlocal_ import build_blocks, build_neighbours, nonlocal_strain
+from mesolab.lattice.nonlocal_ import build_blocks, build_memo, build_neighbours, nonlocal_strain
 from mesolab.lattice.runner import LatticeRun
 from mesolab.lattice.scenario import parse_scenario
 
@@ -75,17 +77,30 @@ def kernel_figures(length_scale: float) -> dict:
                                                   out), 5)
             result[f"exact_s_{threads}t"] = exact
             result[f"pair_terms_per_second_{threads}t"] = pairs / exact
-            for name, limit in (("all_skipped", 1e-3), ("none_skipped", 0.0)):
-                eps_min = np.array([limit if limit else -np.inf])
-                eps_max = np.array([np.inf])
+            memo = build_memo(alive, 2, blocks)
 
-                def call(eps_min=eps_min, eps_max=eps_max):
-                    _kernels_nonlocal.removal_criterion(
-                        strain, s.direction, alive, neighbours.indptr, neighbours.indices,
-                        neighbours.weight, phase, eps_min, eps_max, *blocks.kernel_args(),
-                        out)
+            def criterion(values, eps_min, eps_max, snapshot, memo=memo):
+                if snapshot:
+                    memo.control[0] = 1.0  # a snapshot call: the memo bounds nothing
+                _kernels_nonlocal.removal_criterion(
+                    values, s.direction, alive, s.initial_length, neighbours.indptr,
+                    neighbours.indices, neighbours.weight, phase, eps_min, eps_max,
+                    *blocks.kernel_args(), *memo.kernel_args(), out)
 
-                result[f"{name}_s_{threads}t"] = _best(call, 5)
+            unlimited = np.array([np.inf])
+            result[f"all_skipped_s_{threads}t"] = _best(
+                partial(criterion, strain, np.array([1e-3]), unlimited, True), 5)
+            result[f"none_skipped_s_{threads}t"] = _best(
+                partial(criterion, strain, np.array([-np.inf]), unlimited, True), 5)
+            # the memo: the blocks bound (almost) nothing (strains 1e-4 +- 2e-5, the
+            # limit 2.5 standard deviations up, reached in nearly every block ring), the
+            # strains have moved by 1e-7 since the snapshot, which the memos allow for
+            limit = np.array([1.5e-4])
+            criterion(strain, limit, unlimited, True)
+            result[f"blocks_summed_share_{threads}t"] = memo.summed_last / s.n_beams
+            result[f"memo_skipped_s_{threads}t"] = _best(
+                partial(criterion, strain + 1e-7, limit, unlimited, False), 5)
+            result[f"memo_summed_share_{threads}t"] = memo.summed_last / s.n_beams
     finally:
         numba.set_num_threads(previous)
     return result
@@ -135,7 +150,10 @@ def main() -> None:
             print(f"   {threads} thread(s): Eq. 4.20 {r[f'exact_s_{threads}t'] * 1e3:.1f} ms "
                   f"({r[f'pair_terms_per_second_{threads}t'] / 1e6:.0f} M terms/s); with "
                   f"bounds: all skipped {r[f'all_skipped_s_{threads}t'] * 1e3:.2f} ms, none "
-                  f"skipped {r[f'none_skipped_s_{threads}t'] * 1e3:.1f} ms")
+                  f"skipped {r[f'none_skipped_s_{threads}t'] * 1e3:.1f} ms; bounded by the "
+                  f"memo {r[f'memo_skipped_s_{threads}t'] * 1e3:.2f} ms "
+                  f"({r[f'memo_summed_share_{threads}t']:.1%} summed; the blocks alone: "
+                  f"{r[f'blocks_summed_share_{threads}t']:.1%})")
     if not args.quick:
         for factor in (2.0, 3.0):
             r = run_figures(factor)

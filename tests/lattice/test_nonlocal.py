@@ -126,7 +126,7 @@ def test_skipping_beams_that_cannot_break_keeps_every_removal_decision():
     limit, 0.0 (removes nothing) elsewhere, and only where the exact value indeed stays
     inside the limits; with a strain hot spot most beams are skipped, the hot ones not."""
     from mesolab.lattice import _kernels_nonlocal
-    from mesolab.lattice.nonlocal_ import build_blocks
+    from mesolab.lattice.nonlocal_ import build_blocks, build_memo
 
     rng, centres, direction, length = _beams(6000, 2, seed=7)
     centres *= 5.0  # a 10 x 10 cm field, l_c 1 mm: blocks of 3 mm
@@ -141,9 +141,11 @@ def test_skipping_beams_that_cannot_break_keeps_every_removal_decision():
     blocks = build_blocks(centres, neighbours)
     exact = nonlocal_strain(strain, direction, alive, neighbours)
     got = np.empty(6000)
-    _kernels_nonlocal.removal_criterion(strain, direction, alive, neighbours.indptr,
+    memo = build_memo(alive, 2, blocks)
+    _kernels_nonlocal.removal_criterion(strain, direction, alive, length, neighbours.indptr,
                                         neighbours.indices, neighbours.weight, phase,
-                                        eps_min, eps_max, *blocks.kernel_args(), got)
+                                        eps_min, eps_max, *blocks.kernel_args(),
+                                        *memo.kernel_args(), got)
     summed = got != 0.0
     np.testing.assert_array_equal(got[summed], exact[summed])
     skipped = ~summed
@@ -158,6 +160,66 @@ def test_skipping_beams_that_cannot_break_keeps_every_removal_decision():
         adjacent = blocks.adj[blocks.adj_indptr[block]:blocks.adj_indptr[block + 1]]
         row = neighbours.indices[neighbours.indptr[beam]:neighbours.indptr[beam + 1]]
         assert np.isin(blocks.block_of[row], adjacent).all()
+
+
+@pytest.mark.parametrize("dimension, dtype", [(2, np.float64), (3, np.float64),
+                                              (2, np.float32)])
+def test_the_memo_bound_keeps_every_decision_as_strains_move_beams_turn_and_break(
+        dimension, dtype):
+    """removal_criterion's second bound, over 300 calls of an evolving field: strains
+    rising everywhere and faster in a hot spot, every direction turning a little, beams
+    removed where the exact mean passes eps_min (as the beam pass does) plus a few at
+    random. Every call: each summed beam gets exactly Eq. 4.20, each skipped one's exact
+    value lies inside its limits; the removals are those of summing every beam; and the
+    memo skips most beams where the block bounds alone skip almost none."""
+    from mesolab.lattice import _kernels_nonlocal
+    from mesolab.lattice.nonlocal_ import build_blocks, build_memo
+
+    count = 3000
+    rng, centres, direction, length = _beams(count, dimension, seed=11)
+    side = 0.05 if dimension == 2 else 0.02  # l_c 2 mm: ~900 / 2 000 beams a block ring
+    centres *= side / 0.02
+    direction = direction.astype(dtype)
+    hot = np.exp(-np.sum((centres - side / 2) ** 2, axis=1) / 0.005**2)
+    strain = 1e-4 + rng.normal(0.0, 2e-5, count)
+    phase = (rng.random(count) < 0.3).astype(np.int64)
+    eps_min = np.array([1.5e-4, 1.6e-4])
+    eps_max = np.array([np.inf, 1e-3])
+    neighbours = build_neighbours(centres, length, 0.002)
+    blocks = build_blocks(centres, neighbours)
+    alive = np.ones(count, bool)
+    memo = build_memo(alive, dimension, blocks, dtype)
+    got = np.empty(count)
+    removed_by_limit, summed, blocks_summed = 0, [], []
+    exact = np.empty(count)
+    for call in range(300):
+        # the kernel itself, which a run calls with the state's float type
+        _kernels_nonlocal.nonlocal_strain(strain, direction, alive, neighbours.indptr,
+                                          neighbours.indices, neighbours.weight, exact)
+        _kernels_nonlocal.removal_criterion(
+            strain, direction, alive, length, neighbours.indptr, neighbours.indices,
+            neighbours.weight, phase, eps_min, eps_max, *blocks.kernel_args(),
+            *memo.kernel_args(), got)
+        kept = got != 0.0
+        np.testing.assert_array_equal(got[kept], exact[kept])
+        assert np.all(exact[~kept & alive] <= eps_min[phase[~kept & alive]])
+        summed.append(memo.summed_last)
+        blocks_summed.append(int(np.sum(blocks.high[blocks.block_of, 1]
+                                        >= eps_min[phase] * (1 - 1e-9))))
+        breaking = alive & (exact > eps_min[phase])
+        assert np.all(got[breaking] == exact[breaking])  # decided by the exact sum
+        removed_by_limit += int(breaking.sum())
+        alive &= ~breaking
+        if call % 10 == 5:
+            alive[rng.choice(count, 3, replace=False)] = False
+        strain = strain + 3e-8 + 4e-7 * hot + rng.normal(0.0, 1e-9, count)
+        turn = rng.normal(0.0, 3e-6, direction.shape)
+        direction = direction + turn.astype(dtype)
+        direction /= np.linalg.norm(direction, axis=1)[:, None].astype(dtype)
+    assert removed_by_limit > 20  # the hot spot passed the limit during the run
+    late = slice(100, None)
+    assert np.mean(blocks_summed[late]) > 0.9 * count  # the blocks bound almost nothing
+    assert np.mean(summed[late]) < 0.25 * count  # the memo bounds most of the rest
 
 
 def test_a_run_with_skipping_is_bit_identical_to_one_without():

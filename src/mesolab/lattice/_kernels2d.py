@@ -365,7 +365,9 @@ def run_steps_nonlocal(n_steps, first_step, fracture, node_indptr, node_beams,
                        group_vector, group_axis, group_centre, group_angle, position,
                        displacement, nl_indptr, nl_indices, nl_weight, eps_min,
                        eps_max, block_of, members_indptr, members, adj_indptr, adj, high,
-                       low, local, criterion):
+                       low, memo, memo_valid, snapshot_strain,
+                       snapshot_direction, alive_seen, block_drift, control, local,
+                       criterion):
     """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6, Eq. 4.20),
     recomputed every step from the current lengths and directions just before the beam
     pass (``local`` and ``criterion`` are float64 scratch arrays of one entry per beam)."""
@@ -373,9 +375,11 @@ def run_steps_nonlocal(n_steps, first_step, fracture, node_indptr, node_beams,
         spring_pass(node_indptr, node_beams, spring_indptr, spring_angle0, node_a, node_b,
                     direction, alive, live_degree, bend_end)
         local_strain_pass(initial_length, length, alive, local)
-        removal_criterion(local, direction, alive, nl_indptr, nl_indices, nl_weight, phase,
-                          eps_min, eps_max, block_of, members_indptr, members, adj_indptr,
-                          adj, high, low, criterion)
+        removal_criterion(local, direction, alive, initial_length, nl_indptr, nl_indices,
+                          nl_weight, phase, eps_min, eps_max, block_of, members_indptr,
+                          members, adj_indptr, adj, high, low, memo, memo_valid,
+                          snapshot_strain, snapshot_direction, alive_seen, block_drift,
+                          control, criterion)
         beam_pass(first_step + k, fracture, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend_end, align, weight,
                   broken_step, criterion)

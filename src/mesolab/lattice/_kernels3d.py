@@ -312,16 +312,20 @@ def run_steps_nonlocal(n_steps, first_step, fracture, torsion, node_indptr, node
                        group_vector, group_axis, group_centre, group_angle, position,
                        displacement, nl_indptr, nl_indices, nl_weight, eps_min,
                        eps_max, block_of, members_indptr, members, adj_indptr, adj, high,
-                       low, local, criterion):
+                       low, memo, memo_valid, snapshot_strain,
+                       snapshot_direction, alive_seen, block_drift, control, local,
+                       criterion):
     """:func:`run_steps` with removal decided by the non-local strain (Sect. 4.6)."""
     for k in range(n_steps):
         spring_pass(torsion, node_indptr, node_beams, spring_indptr, angle0, last_cross,
                     beta0, last_delta, swirl, node_a, node_b, direction, other, alive,
                     live_degree, bend, twist, omega)
         local_strain_pass(initial_length, length, alive, local)
-        removal_criterion(local, direction, alive, nl_indptr, nl_indices, nl_weight, phase,
-                          eps_min, eps_max, block_of, members_indptr, members, adj_indptr,
-                          adj, high, low, criterion)
+        removal_criterion(local, direction, alive, initial_length, nl_indptr, nl_indices,
+                          nl_weight, phase, eps_min, eps_max, block_of, members_indptr,
+                          members, adj_indptr, adj, high, low, memo, memo_valid,
+                          snapshot_strain, snapshot_direction, alive_seen, block_drift,
+                          control, criterion)
         beam_pass(first_step + k, fracture, torsion, node_a, node_b, initial_length, length,
                   direction, alive, phase, table, live_degree, bend, twist, omega, align,
                   weight, broken_step, omega_total, criterion)

@@ -37,8 +37,19 @@ def nonlocal_strain(strain, direction, alive, indptr, indices, weight, out):  # 
 @numba.njit(cache=True, inline="always")
 def _weighted_mean(beam, strain, direction, alive, indptr, indices, weight):  # pragma: no cover
     """Eq. 4.20 for one beam (its local strain when its neighbourhood has no weight)."""
+    value, _, _ = _weighted_sums(beam, strain, direction, alive, indptr, indices, weight)
+    return value
+
+
+@numba.njit(cache=True, inline="always")
+def _weighted_sums(beam, strain, direction, alive, indptr, indices, weight):  # pragma: no cover
+    """Eq. 4.20 for one beam with its denominator sum_i w_ki |cos a_ki| and the plain
+    weight sum_i w_ki over the live neighbours (the local strain and 0.0, 0.0 where the
+    mean is not taken: a dead beam, or no weight). The mean is formed exactly as in
+    every other caller."""
     numerator = 0.0
     denominator = 0.0
+    weight_sum = 0.0
     for slot in range(indptr[beam], indptr[beam + 1]):
         other = indices[slot]
         if not alive[other]:
@@ -49,9 +60,10 @@ def _weighted_mean(beam, strain, direction, alive, indptr, indices, weight):  # 
         factor = weight[slot] * np.abs(cosine)
         numerator += factor * strain[other]
         denominator += factor
+        weight_sum += weight[slot]
     if denominator > 0.0 and alive[beam]:
-        return numerator / denominator
-    return strain[beam]
+        return numerator / denominator, denominator, weight_sum
+    return strain[beam], 0.0, 0.0
 
 
 @numba.njit(cache=True)
@@ -149,50 +161,168 @@ def block_adjacency(block_of, n_blocks, indptr, indices):  # pragma: no cover
     return members_indptr, members, adj_indptr, adj
 
 
+#: columns of the per-beam memo of :func:`removal_criterion`: the last exact Eq. 4.20
+#: value, its denominator sum w |cos|, the plain weight sum, the drifts (rise and fall
+#: of the strains, turn of the directions, since the snapshot) and the largest and least
+#: strain of the adjacent blocks when it was taken, and the weight of the neighbours
+#: removed since
+(MEMO_VALUE, MEMO_DENOMINATOR, MEMO_WEIGHT, MEMO_RISE, MEMO_FALL, MEMO_TURN, MEMO_TOP,
+ MEMO_BOTTOM, MEMO_REMOVED) = range(9)
+MEMO_COLUMNS = 9
+#: entries of ``control``: a snapshot is due, the share of the live beams summed in one
+#: step above which it is, the rounding allowance of a computed |cos|, the number of
+#: beams summed in the last call (a diagnostic)
+CONTROL_REFRESH, CONTROL_FRACTION, CONTROL_ROUNDING, CONTROL_SUMMED = range(4)
+
+
 @numba.njit(cache=True, parallel=True, fastmath=False)
-def removal_criterion(strain, direction, alive, indptr, indices, weight, phase, eps_min,
+def removal_criterion(strain, direction, alive, length, indptr, indices, weight, phase,
+                      eps_min,
                       eps_max, block_of, members_indptr, members, adj_indptr, adj, high,
-                      low, out):  # pragma: no cover
+                      low, memo, memo_valid, snapshot_strain, snapshot_direction,
+                      alive_seen, block_drift, control, out):  # pragma: no cover
     """The strain that decides each beam's removal: Eq. 4.20 where it could remove it.
 
-    Eq. 4.20 is a mean of the live neighbours' strains with weights >= 0, so it lies
-    between their least and largest strain. Those bounds are taken over blocks of beams
-    (``high``/``low``: per block, then over each block's adjacent blocks, which hold
-    every neighbour of its beams). A beam whose bounds lie inside its phase's limits
-    (``eps_min``, ``-eps_max`` by phase, with a 1e-9 relative margin for the rounding of
-    the mean) cannot be removed this step: it gets 0.0, a strain that removes nothing,
-    and its sum is skipped. Every other beam gets exactly :func:`nonlocal_strain`'s
-    value (same loop, same order), so removals, and the run, are bit-identical to it.
-    Skipped are the beams far from any strain near a limit: most of the specimen before
-    the peak and all of it but the fracture zone after.
+    A beam gets exactly :func:`nonlocal_strain`'s value (same loop, same order) unless
+    one of two bounds shows that value inside its phase's limits (``eps_min``,
+    ``-eps_max`` by phase, with a 1e-9 relative margin for rounding); then it gets 0.0,
+    a strain that removes nothing, and its sum is skipped. So removals, and the run,
+    are bit-identical to summing every beam.
+
+    1. **Space.** Eq. 4.20 is a mean of the live neighbours' strains with weights >= 0,
+       so it lies between their least and largest strain. Those bounds are taken over
+       blocks of beams (``high``/``low``: per block, then over each block's adjacent
+       blocks, which hold every neighbour of its beams). This skips the beams far from
+       any strain near a limit: most of the specimen early on and all of it but the
+       fracture zone after the crack.
+    2. **Time.** Where (1) fails (in a random lattice from about a third of the peak
+       strain on: some beam of every neighbourhood is near a limit), the beam's last
+       exact value m, taken at step t, bounds the present one. With e, f the strains and
+       factors w |cos| at t and e', f' now (f'_j = 0 for a neighbour j removed since,
+       whose e'_j is taken as e_j), m'' = sum f e' / sum f differs from m by at most the
+       largest change e'_i - e_i of a live neighbour, and the present mean
+       m' = sum f' e' / sum f' from m'' by at most sum |f' - f| * spread / sum f', the
+       spread covering the neighbours' strains now and at t. |f'_i - f_i| <= 2 r w_i
+       for a live neighbour (|cos| moves by at most the two directions' turns r) and
+       <= w_ij for a removed one. The changes are measured against a snapshot of every
+       strain and direction (``snapshot_*``): e'_i - e_i <= rise now + fall at t, and
+       r <= turn now + turn at t, each the largest over the beam's adjacent blocks
+       (``block_drift``), with a rounding allowance for the computed |cos|
+       (``control``). A removed beam j is listed by exactly the beams in its own
+       (symmetric) list; each adds w_ij = w_ji d_j / d_i (the weights hold the initial
+       ``length`` of the listed beam) to its memo (``alive_seen`` tells which beams were
+       removed since the last call). When more than ``control[CONTROL_FRACTION]`` of the
+       beams had to be summed, the next call takes a new snapshot and sums every beam
+       once, so the drifts start again from zero.
+
+    The memo (``memo``, ``memo_valid``) persists between calls and steps; a fresh one
+    (all invalid, as after a restart) only costs one full sum.
     """
+    n_beams = strain.shape[0]
     n_blocks = members_indptr.shape[0] - 1
+    # removals since the last call: the beams that list a removed one add its weight
+    # (a hair more, for the rounding of the length ratio); its own memo goes
+    for beam in range(n_beams):
+        if alive_seen[beam] and not alive[beam]:
+            for slot in range(indptr[beam], indptr[beam + 1]):
+                other = indices[slot]
+                memo[other, MEMO_REMOVED] += weight[slot] * (length[beam] / length[other]) \
+                    * (1.0 + 1e-12)
+            memo_valid[beam] = 0
+            alive_seen[beam] = False
+    refresh = control[CONTROL_REFRESH] != 0.0
+    if refresh:
+        for beam in numba.prange(n_beams):
+            snapshot_strain[beam] = strain[beam]
+            for axis in range(direction.shape[1]):
+                snapshot_direction[beam, axis] = direction[beam, axis]
+            memo_valid[beam] = 0
+        control[CONTROL_REFRESH] = 0.0
     for block in numba.prange(n_blocks):
         top = -np.inf
         bottom = np.inf
+        rise = 0.0
+        fall = 0.0
+        turn = 0.0
         for slot in range(members_indptr[block], members_indptr[block + 1]):
             beam = members[slot]
             if alive[beam]:
                 top = max(top, strain[beam])
                 bottom = min(bottom, strain[beam])
+                change = strain[beam] - snapshot_strain[beam]
+                rise = max(rise, change)
+                fall = max(fall, -change)
+                moved = 0.0
+                for axis in range(direction.shape[1]):
+                    delta = direction[beam, axis] - snapshot_direction[beam, axis]
+                    moved += delta * delta
+                turn = max(turn, moved)
         high[block, 0] = top
         low[block, 0] = bottom
+        block_drift[block, 0] = rise
+        block_drift[block, 1] = fall
+        block_drift[block, 2] = np.sqrt(turn)
     for block in numba.prange(n_blocks):
         top = -np.inf
         bottom = np.inf
+        rise = 0.0
+        fall = 0.0
+        turn = 0.0
         for slot in range(adj_indptr[block], adj_indptr[block + 1]):
-            top = max(top, high[adj[slot], 0])
-            bottom = min(bottom, low[adj[slot], 0])
+            other = adj[slot]
+            top = max(top, high[other, 0])
+            bottom = min(bottom, low[other, 0])
+            rise = max(rise, block_drift[other, 0])
+            fall = max(fall, block_drift[other, 1])
+            turn = max(turn, block_drift[other, 2])
         high[block, 1] = top
         low[block, 1] = bottom
-    for beam in numba.prange(strain.shape[0]):
+        block_drift[block, 3] = rise
+        block_drift[block, 4] = fall
+        block_drift[block, 5] = turn
+    rounding = control[CONTROL_ROUNDING]
+    summed = 0
+    for beam in numba.prange(n_beams):
         block = block_of[beam]
         top = high[block, 1]
         bottom = low[block, 1]
         margin = 1e-9 * max(abs(top), abs(bottom)) if top >= bottom else 0.0
         m = phase[beam]
-        if top + margin < eps_min[m] and bottom - margin > -eps_max[m]:
+        skip = top + margin < eps_min[m] and bottom - margin > -eps_max[m]
+        if not skip and memo_valid[beam] != 0 and top >= bottom:
+            rise = block_drift[block, 3] + memo[beam, MEMO_FALL]
+            fall = block_drift[block, 4] + memo[beam, MEMO_RISE]
+            factor = 2.0 * (block_drift[block, 5] + memo[beam, MEMO_TURN] + rounding) \
+                * memo[beam, MEMO_WEIGHT] + memo[beam, MEMO_REMOVED]
+            rest = memo[beam, MEMO_DENOMINATOR] - factor
+            if rest > 0.0:
+                spread = max(top, memo[beam, MEMO_TOP]) - min(bottom, memo[beam, MEMO_BOTTOM])
+                reweighting = factor * spread / rest
+                value = memo[beam, MEMO_VALUE]
+                margin = 1e-9 * (abs(value) + rise + fall + spread)
+                skip = (value + rise + reweighting + margin < eps_min[m]
+                        and value - fall - reweighting - margin > -eps_max[m])
+        if skip:
             out[beam] = 0.0
         else:
-            out[beam] = _weighted_mean(beam, strain, direction, alive, indptr, indices,
-                                       weight)
+            value, denominator, weight_sum = _weighted_sums(beam, strain, direction, alive,
+                                                            indptr, indices, weight)
+            out[beam] = value
+            summed += 1
+            if denominator > 0.0:
+                memo[beam, MEMO_VALUE] = value
+                memo[beam, MEMO_DENOMINATOR] = denominator
+                memo[beam, MEMO_WEIGHT] = weight_sum
+                memo[beam, MEMO_RISE] = block_drift[block, 3]
+                memo[beam, MEMO_FALL] = block_drift[block, 4]
+                memo[beam, MEMO_TURN] = block_drift[block, 5]
+                memo[beam, MEMO_TOP] = top
+                memo[beam, MEMO_BOTTOM] = bottom
+                memo[beam, MEMO_REMOVED] = 0.0
+                memo_valid[beam] = 1
+            else:
+                memo_valid[beam] = 0
+    control[CONTROL_SUMMED] = summed
+    # (a snapshot's own call sums every beam the blocks do not skip: no new one from it)
+    if not refresh and summed > control[CONTROL_FRACTION] * n_beams:
+        control[CONTROL_REFRESH] = 1.0

@@ -116,7 +116,7 @@ class Lattice:
         self.threads = ThreadChooser(state.n_beams + state.n_springs)
         self.nonlocal_args: tuple = ()
         if nonlocal_ is not None:
-            from mesolab.lattice.nonlocal_ import build_blocks, build_neighbours
+            from mesolab.lattice.nonlocal_ import build_blocks, build_memo, build_neighbours
 
             centres = 0.5 * (state.position[state.node_a] + state.position[state.node_b])
             self.neighbours = build_neighbours(centres, state.initial_length,
@@ -124,11 +124,16 @@ class Lattice:
             # blocks bound the non-local strain, so a step sums Eq. 4.20 only where it
             # could remove a beam (same removals, bit for bit)
             self.blocks = build_blocks(centres, self.neighbours)
+            # and each beam's last exact value bounds its present one where the blocks
+            # cannot (the memo; also bit for bit)
+            self.memo = build_memo(state.alive, state.dimension, self.blocks,
+                                   state.direction.dtype)
             n = state.n_beams
             self.nonlocal_args = (self.neighbours.indptr, self.neighbours.indices,
                                   self.neighbours.weight, np.empty(len(self.table)),
                                   np.empty(len(self.table)),
-                                  *self.blocks.kernel_args(), np.zeros(n), np.zeros(n))
+                                  *self.blocks.kernel_args(), *self.memo.kernel_args(),
+                                  np.zeros(n), np.zeros(n))
             self.skip_nonlocal(True)
 
     def skip_nonlocal(self, on: bool) -> None:
@@ -140,7 +145,9 @@ class Lattice:
         if not self.nonlocal_args:
             return
         eps_min, eps_max = self.nonlocal_args[3], self.nonlocal_args[4]
-        table = self.table
+        # the limits as the beam pass compares them: in the state's float type (a
+        # float32 eps_min lies up to 6e-8 of itself away from the float64 one)
+        table = self.table.astype(self.state.length.dtype).astype(np.float64)
         eps_min[:] = table[:, _kernels2d.EPS_MIN] if on else -np.inf
         eps_max[:] = table[:, _kernels2d.EPS_MAX] if on else -np.inf
 

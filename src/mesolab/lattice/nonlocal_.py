@@ -136,6 +136,77 @@ def build_blocks(centres: np.ndarray, neighbours: NonlocalNeighbours,
                           np.zeros((n_blocks, 2)), np.zeros((n_blocks, 2)))
 
 
+@dataclass(frozen=True)
+class NonlocalMemo:
+    """What :func:`mesolab.lattice._kernels_nonlocal.removal_criterion` keeps between
+    steps so that a beam's last exact Eq. 4.20 bounds its present value (its second
+    bound, "time"): about 110 bytes per beam in 3D.
+
+    Attributes
+    ----------
+    memo : ndarray of float64, shape (M, 9)
+        Per beam: the last exact value, its denominator sum w |cos|, the weight sum, the
+        rise, fall and turn and the largest and least strain of its adjacent blocks when
+        it was taken, and the weight of its neighbours removed since (columns ``MEMO_*``
+        of the kernel module).
+    memo_valid : ndarray of uint8, shape (M,)
+        Whether the memo may be used (0 before the first sum, after a snapshot and for
+        a removed beam).
+    snapshot_strain : ndarray of float64, shape (M,)
+    snapshot_direction : ndarray of float64, shape (M, 2 or 3)
+        Strains and directions the drifts are measured from.
+    alive_seen : ndarray of bool, shape (M,)
+        Liveness at the last call, to find the beams removed since.
+    block_drift : ndarray of float64, shape (blocks, 6)
+        Scratch: largest rise, fall and turn per block, then over its adjacent blocks.
+    control : ndarray of float64, shape (4,)
+        Snapshot due, the share of summed beams that makes one due, the rounding
+        allowance of a computed |cos|, the beams summed in the last call.
+    """
+
+    memo: np.ndarray
+    memo_valid: np.ndarray
+    snapshot_strain: np.ndarray
+    snapshot_direction: np.ndarray
+    alive_seen: np.ndarray
+    block_drift: np.ndarray
+    control: np.ndarray
+
+    def kernel_args(self) -> tuple:
+        """The arguments of ``removal_criterion`` after the blocks' scratch."""
+        return (self.memo, self.memo_valid, self.snapshot_strain, self.snapshot_direction,
+                self.alive_seen, self.block_drift, self.control)
+
+    @property
+    def summed_last(self) -> int:
+        """Beams whose Eq. 4.20 the last call summed (the others were bounded)."""
+        return int(self.control[_kernels_nonlocal.CONTROL_SUMMED])
+
+
+#: share of the beams summed in one step above which the next step takes a new snapshot
+#: (and sums every beam once): measured on the one-phase 5 cm tension at l_c = 2 g,
+#: 1/16, 1/8 and 1/4 ran within a few per cent of each other
+SNAPSHOT_FRACTION = 0.125
+
+
+def build_memo(alive: np.ndarray, dimension: int, blocks: NonlocalBlocks,
+               direction_dtype=np.float64) -> NonlocalMemo:
+    """A fresh memo for ``removal_criterion`` (every entry invalid, a snapshot due).
+
+    ``direction_dtype`` is the state's float type: a |cos| computed from float32
+    directions may differ from the exact one by a few float32 roundings, which the
+    bound allows for.
+    """
+    alive = np.ascontiguousarray(alive, dtype=np.bool_)
+    count = alive.shape[0]
+    rounding = 2.0 * dimension * float(np.finfo(direction_dtype).eps)
+    control = np.array([1.0, SNAPSHOT_FRACTION, rounding, 0.0])
+    return NonlocalMemo(np.zeros((count, _kernels_nonlocal.MEMO_COLUMNS)),
+                        np.zeros(count, np.uint8), np.zeros(count),
+                        np.zeros((count, dimension)), alive.copy(),
+                        np.zeros((blocks.high.shape[0], 6)), control)
+
+
 def gauss_weight(distance: np.ndarray | float, length_scale: float) -> np.ndarray:
     """Gauss weighting function of Eq. 4.21, 1/m: exp(-(r/l_c)^2) / (l_c sqrt(pi))."""
     if not length_scale > 0:
