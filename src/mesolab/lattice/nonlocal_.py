@@ -33,9 +33,10 @@ Choices made here:
 
 * a run sums Eq. 4.20 only for beams it could remove: the mean lies between the least
   and the largest live strain of the neighbourhood, bounded per block of beams
-  (:func:`build_blocks`, ``_kernels_nonlocal.removal_criterion``); the removals are
-  those of the full sum, bit for bit (``Lattice.skip_nonlocal(False)`` sums every
-  beam).
+  (:func:`build_blocks`), and, where that fails, within a drift of the beam's last
+  exact value (:func:`build_memo`; both in ``_kernels_nonlocal.removal_criterion``);
+  the removals are those of the full sum, bit for bit (``Lattice.skip_nonlocal(False)``
+  sums every beam).
 
 The pair search uses :class:`scipy.spatial.cKDTree`, O(M) for a fixed l_c. Memory:
 about 12 bytes per pair, pairs ~ M * (area or volume of the 3 l_c ball) / (space per
@@ -140,7 +141,7 @@ def build_blocks(centres: np.ndarray, neighbours: NonlocalNeighbours,
 class NonlocalMemo:
     """What :func:`mesolab.lattice._kernels_nonlocal.removal_criterion` keeps between
     steps so that a beam's last exact Eq. 4.20 bounds its present value (its second
-    bound, "time"): about 110 bytes per beam in 3D.
+    bound, "time"): 98 bytes per beam in 2D, 106 in 3D.
 
     Attributes
     ----------
