@@ -220,14 +220,16 @@ def removal_criterion(strain, direction, alive, length, indptr, indices, weight,
     """
     n_beams = strain.shape[0]
     n_blocks = members_indptr.shape[0] - 1
+    rounding = control[CONTROL_ROUNDING]
     # removals since the last call: the beams that list a removed one add its weight
-    # (a hair more, for the rounding of the length ratio); its own memo goes
+    # (a hair more: the removed factor w |cos| may exceed w by the rounding of a
+    # computed |cos|, and the length ratio rounds); its own memo goes
     for beam in range(n_beams):
         if alive_seen[beam] and not alive[beam]:
             for slot in range(indptr[beam], indptr[beam + 1]):
                 other = indices[slot]
                 memo[other, MEMO_REMOVED] += weight[slot] * (length[beam] / length[other]) \
-                    * (1.0 + 1e-12)
+                    * (1.0 + rounding + 1e-12)
             memo_valid[beam] = 0
             alive_seen[beam] = False
     refresh = control[CONTROL_REFRESH] != 0.0
@@ -280,7 +282,6 @@ def removal_criterion(strain, direction, alive, length, indptr, indices, weight,
         block_drift[block, 3] = rise
         block_drift[block, 4] = fall
         block_drift[block, 5] = turn
-    rounding = control[CONTROL_ROUNDING]
     summed = 0
     for beam in numba.prange(n_beams):
         block = block_of[beam]
