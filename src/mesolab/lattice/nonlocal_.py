@@ -185,8 +185,7 @@ class NonlocalMemo:
 
 
 #: share of the beams summed in one step above which the next step takes a new snapshot
-#: (and sums every beam once): measured on the one-phase 5 cm tension at l_c = 2 g,
-#: 1/16, 1/8 and 1/4 ran within a few per cent of each other
+#: (and sums every beam once, the cost of a step without bounds); chosen, not tuned
 SNAPSHOT_FRACTION = 0.125
 
 
