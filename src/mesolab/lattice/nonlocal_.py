@@ -185,8 +185,11 @@ class NonlocalMemo:
 
 
 #: share of the beams summed in one step above which the next step takes a new snapshot
-#: (and sums every beam once, the cost of a step without bounds); chosen, not tuned
-SNAPSHOT_FRACTION = 0.125
+#: (and sums every beam once, the cost of a step without bounds). Measured on verify's
+#: 5 cm one-phase tension, lattice 1, one thread, 2026-12-24, at 1/16, 1/8, 1/4 and 1/2:
+#: 26 (compilation included) / 12.1 / 9.4 / 13.8 s at l_c = 2 g, 163 / 134 / 97 / 147 s
+#: at 3 g, every run the same (the share only decides which beams are summed)
+SNAPSHOT_FRACTION = 0.25
 
 
 def build_memo(alive: np.ndarray, dimension: int, blocks: NonlocalBlocks,
