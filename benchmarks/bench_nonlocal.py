@@ -81,7 +81,8 @@ def kernel_figures(length_scale: float) -> dict:
 
             def criterion(values, eps_min, eps_max, snapshot, memo=memo):
                 if snapshot:
-                    memo.control[0] = 1.0  # a snapshot call: the memo bounds nothing
+                    # a snapshot call: the memo bounds nothing
+                    memo.control[_kernels_nonlocal.CONTROL_REFRESH] = 1.0
                 _kernels_nonlocal.removal_criterion(
                     values, s.direction, alive, s.initial_length, neighbours.indptr,
                     neighbours.indices, neighbours.weight, phase, eps_min, eps_max,

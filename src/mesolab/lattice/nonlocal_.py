@@ -203,7 +203,10 @@ def build_memo(alive: np.ndarray, dimension: int, blocks: NonlocalBlocks,
     alive = np.ascontiguousarray(alive, dtype=np.bool_)
     count = alive.shape[0]
     rounding = 2.0 * dimension * float(np.finfo(direction_dtype).eps)
-    control = np.array([1.0, SNAPSHOT_FRACTION, rounding, 0.0])
+    control = np.zeros(4)
+    control[_kernels_nonlocal.CONTROL_REFRESH] = 1.0  # the first call takes a snapshot
+    control[_kernels_nonlocal.CONTROL_FRACTION] = SNAPSHOT_FRACTION
+    control[_kernels_nonlocal.CONTROL_ROUNDING] = rounding
     return NonlocalMemo(np.zeros((count, _kernels_nonlocal.MEMO_COLUMNS)),
                         np.zeros(count, np.uint8), np.zeros(count),
                         np.zeros((count, dimension)), alive.copy(),
