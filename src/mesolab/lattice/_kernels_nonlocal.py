@@ -173,6 +173,7 @@ MEMO_COLUMNS = 9
 #: step above which it is, the rounding allowance of a computed |cos|, the number of
 #: beams summed in the last call (a diagnostic)
 CONTROL_REFRESH, CONTROL_FRACTION, CONTROL_ROUNDING, CONTROL_SUMMED = range(4)
+CONTROL_ENTRIES = 4
 
 
 @numba.njit(cache=True, parallel=True, fastmath=False)

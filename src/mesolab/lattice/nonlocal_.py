@@ -203,7 +203,7 @@ def build_memo(alive: np.ndarray, dimension: int, blocks: NonlocalBlocks,
     alive = np.ascontiguousarray(alive, dtype=np.bool_)
     count = alive.shape[0]
     rounding = 2.0 * dimension * float(np.finfo(direction_dtype).eps)
-    control = np.zeros(4)
+    control = np.zeros(_kernels_nonlocal.CONTROL_ENTRIES)
     control[_kernels_nonlocal.CONTROL_REFRESH] = 1.0  # the first call takes a snapshot
     control[_kernels_nonlocal.CONTROL_FRACTION] = SNAPSHOT_FRACTION
     control[_kernels_nonlocal.CONTROL_ROUNDING] = rounding
