@@ -128,6 +128,36 @@ def test_resume_after_interruption_gives_the_same_result(finished, tmp_path, mon
     assert a["peak_stress"] == b["peak_stress"] and a["steps"] == b["steps"]
 
 
+def test_a_nonlocal_run_interrupted_after_its_first_removals_resumes_to_the_same_result(
+        tmp_path, monkeypatch):
+    """The non-local criterion's memo (its block bounds and each beam's last exact mean)
+    is not in the checkpoint: a resumed run builds it afresh. Its removals are those of
+    the full sum bit for bit, so the resumed run must break the same beams at the same
+    steps as one that was never stopped, even when stopped once beams have broken."""
+    text = SCENARIO.format(rotation="") + "\n[nonlocal]\nlength = 0.002\n"
+    scenario = write_scenario(tmp_path, text)
+    assert run(["run", str(scenario), "--out", str(tmp_path / "whole")]) == 0
+    original = Lattice.advance
+    seen = {"stopped": False}
+
+    def interrupted(self, n_steps):
+        if not seen["stopped"] and not self.state.alive.all():
+            seen["stopped"] = True
+            raise KeyboardInterrupt
+        return original(self, n_steps)
+
+    monkeypatch.setattr(Lattice, "advance", interrupted)
+    target = tmp_path / "resumed"
+    assert run(["run", str(scenario), "--out", str(target)]) == 130
+    assert seen["stopped"]
+    monkeypatch.setattr(Lattice, "advance", original)
+    assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
+    broken = read_rows(target / "broken.csv")
+    assert len(broken) > 10  # the run went on breaking beams after the resume
+    for name in ("curve.csv", "broken.csv"):
+        assert (target / name).read_text() == (tmp_path / "whole" / name).read_text()
+
+
 def _interrupt_after_a_kernel(monkeypatch, call):
     """Ctrl-C arriving while the ``call``-th chunk's kernel runs: Python raises it right
     after the kernel returns, mid-pass."""
