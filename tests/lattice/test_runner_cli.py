@@ -138,11 +138,12 @@ def test_a_nonlocal_run_interrupted_after_its_first_removals_resumes_to_the_same
     scenario = write_scenario(tmp_path, text)
     assert run(["run", str(scenario), "--out", str(tmp_path / "whole")]) == 0
     original = Lattice.advance
-    seen = {"stopped": False}
+    seen = {"stopped": False, "step": None}
 
     def interrupted(self, n_steps):
         if not seen["stopped"] and not self.state.alive.all():
             seen["stopped"] = True
+            seen["step"] = self.state.step
             raise KeyboardInterrupt
         return original(self, n_steps)
 
@@ -152,8 +153,9 @@ def test_a_nonlocal_run_interrupted_after_its_first_removals_resumes_to_the_same
     assert seen["stopped"]
     monkeypatch.setattr(Lattice, "advance", original)
     assert run(["run", str(scenario), "--out", str(target), "--resume"]) == 0
-    broken = read_rows(target / "broken.csv")
-    assert len(broken) > 10  # the run went on breaking beams after the resume
+    # the resumed part must itself decide removals, with the rebuilt memo
+    after = [row for row in read_rows(target / "broken.csv")[1:] if int(row[0]) > seen["step"]]
+    assert len(after) > 10
     for name in ("curve.csv", "broken.csv"):
         assert (target / name).read_text() == (tmp_path / "whole" / name).read_text()
 

@@ -167,13 +167,12 @@ def block_adjacency(block_of, n_blocks, indptr, indices):  # pragma: no cover
 #: strain of the adjacent blocks when it was taken, and the weight of the neighbours
 #: removed since
 (MEMO_VALUE, MEMO_DENOMINATOR, MEMO_WEIGHT, MEMO_RISE, MEMO_FALL, MEMO_TURN, MEMO_TOP,
- MEMO_BOTTOM, MEMO_REMOVED) = range(9)
-MEMO_COLUMNS = 9
+ MEMO_BOTTOM, MEMO_REMOVED) = range(MEMO_COLUMNS := 9)
 #: entries of ``control``: a snapshot is due, the share of the live beams summed in one
 #: step above which it is, the rounding allowance of a computed |cos|, the number of
 #: beams summed in the last call (a diagnostic)
-CONTROL_REFRESH, CONTROL_FRACTION, CONTROL_ROUNDING, CONTROL_SUMMED = range(4)
-CONTROL_ENTRIES = 4
+CONTROL_REFRESH, CONTROL_FRACTION, CONTROL_ROUNDING, CONTROL_SUMMED = range(
+    CONTROL_ENTRIES := 4)
 
 
 @numba.njit(cache=True, parallel=True, fastmath=False)
