@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from importlib import resources
 from pathlib import Path
 
-from mesolab.lattice.scenario import parse_scenario
+from mesolab.lattice.scenario import increment_warning, parse_scenario
 from mesolab.overrides import add_set_argument, scenario_tables
 
 
@@ -62,6 +63,10 @@ def _execute(scenario, out: Path, args) -> int:
     # stale checkpoint removed under --overwrite) only once it is built, so that a
     # specimen that cannot be made (aggregates that do not fit) leaves it as it was
     check_output(out, resume=args.resume, overwrite=args.overwrite)
+    warning = increment_warning(scenario)
+    if warning:  # said even under --quiet: it is about the results, not progress
+        command = getattr(args, "command", "run")
+        print(f"mesolab {command}: warning: {warning}", file=sys.stderr, flush=True)
     specimen, materials, phase = materials_and_phases(scenario)
     run = LatticeRun(scenario, out, quiet=args.quiet, materials=materials, phase=phase,
                      specimen=specimen)

@@ -27,7 +27,7 @@ from mesolab.errors import InputError
 from mesolab.lattice.force_tests import FORCE_HEADERS, ForceTests, deflection_limit
 from mesolab.lattice.model import Lattice
 from mesolab.lattice.progress import ProgressLines
-from mesolab.lattice.scenario import Scenario, step_size
+from mesolab.lattice.scenario import Scenario, critical_steps, step_size
 from mesolab.lattice.state import LatticeState, build_state
 from mesolab.loading.setups import build_setup, rotate_setup, rotation_matrix
 from mesolab.record import plots
@@ -105,7 +105,7 @@ class LatticeRun(ForceTests):
         spec = scenario.specimen
         self.specimen = specimen if specimen is not None else build_specimen(spec)
         self.materials = list(materials) if materials is not None else [scenario.material]
-        eps_min = min(m.eps_min for m in self.materials)
+        self.eps_min = eps_min = min(m.eps_min for m in self.materials)
         self.increment = step_size(scenario, eps_min)
         dtype = np.float32 if spec.precision == "float32" else np.float64
         phase = phase if phase is not None else self.specimen.phase
@@ -492,6 +492,7 @@ class LatticeRun(ForceTests):
             "broken_beams": int(s.n_beams - np.count_nonzero(s.alive)),
             "steps": steps,
             "step_size": self.increment,
+            "s_critical": critical_steps(self.scenario, self.eps_min, self.increment),
             "stop_reason": reason,
             "wall_time_s": self.wall_time,
             "element_updates_per_second": (steps * (s.n_beams + s.n_springs) / self.wall_time

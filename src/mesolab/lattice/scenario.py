@@ -18,6 +18,10 @@ from mesolab.specimen.build import SpecimenConfig
 
 #: S_critical of Eq. 4.26: steps needed to take a beam from rest to eps_min.
 S_CRITICAL = 500
+#: Sect. 4.9.4's bound in compression is 500 nu. nu is at most 1/3 (the rod lattice,
+#: Hrennikoff's truss, the largest the lattice gives), so below this the rule is broken
+#: whatever the p, and only there does a compression run get the warning
+S_CRITICAL_COMPRESSION = S_CRITICAL / 3
 
 
 _BENDING, _NM = ("three_point_bending",), ("nooru_mohamed",)
@@ -376,8 +380,62 @@ def step_size(scenario: Scenario, eps_min: float) -> float:
     """Displacement per step: given, or from S_critical = g eps_min / t > 500 (Eq. 4.26)."""
     step = scenario.loading.step
     if step == "auto":
-        t = scenario.specimen.cell * eps_min / S_CRITICAL
-        if scenario.loading.test == "torsion":  # rotation per step: t over the bar radius
-            t /= 0.5 * min(scenario.specimen.size[:2])
-        return t
+        # torsion: a rotation per step, t over the bar's half side
+        return scenario.specimen.cell * eps_min / S_CRITICAL / _step_arm(scenario)
     return float(step)  # > 0: LoadingConfig checks it
+
+
+def _step_arm(scenario: Scenario) -> float:
+    """Boundary displacement per unit of ``step``: 1, and in torsion (a rotation) the
+    half side at which the faces' mid-edges turn."""
+    if scenario.loading.test == "torsion":
+        return 0.5 * min(scenario.specimen.size[:2])
+    return 1.0
+
+
+def critical_steps(scenario: Scenario, eps_min: float, step: float) -> float:
+    """S_critical = g eps_min / t of Eq. 4.26 for a run's increment.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives the cell g (m) and the test.
+    eps_min : float
+        The weakest phase's critical tensile strain (-), as :func:`step_size` takes it.
+    step : float
+        The increment per step: m, or rad for torsion, whose faces' mid-edges move
+        ``step`` times half the smaller side a step.
+
+    Returns
+    -------
+    float
+        The steps the loaded boundary takes to stretch one cell by eps_min; 500 for the
+        auto increment.
+    """
+    return scenario.specimen.cell * eps_min / (step * _step_arm(scenario))
+
+
+def increment_warning(scenario: Scenario) -> str | None:
+    """A one-line warning when ``loading.step`` breaks Eq. 4.26's S_critical > 500.
+
+    The thesis found results independent of the increment only above 500 in tension
+    and 500 nu in compression (Sect. 4.9.4); below it results may depend on the
+    increment (in mesolab chiefly the stress calibration, whose elastic fit then falls
+    inside the loading's transient: docs/verification.md, Sect. 5.4, "The thesis's own
+    increment"). The step is allowed, for studies of exactly that, but not silently. None when the rule holds (always for
+    ``step = "auto"``).
+    """
+    if scenario.loading.step == "auto":
+        return None
+    eps_min = min(material.eps_min for material in scenario.materials())
+    steps = critical_steps(scenario, eps_min, float(scenario.loading.step))
+    compression = scenario.loading.test == "compression"
+    bound = S_CRITICAL_COMPRESSION if compression else S_CRITICAL
+    if steps >= bound:
+        return None
+    auto = float(scenario.loading.step) * steps / S_CRITICAL  # S_critical goes as 1/t
+    rule = "500 nu (compression, nu <= 1/3: 167)" if compression else "500"
+    return (f"loading.step = {scenario.loading.step:g} gives S_critical = g eps_min / t = "
+            f"{steps:.3g} (cell {scenario.specimen.cell:g} m, weakest eps_min "
+            f"{eps_min:g}), below Eq. 4.26's bound {rule}: the results may depend on the "
+            f"increment ('auto' gives {auto:.3g})")

@@ -461,6 +461,21 @@ def _summary_lines(statistics: list[dict], keys: list[str]) -> list[str]:
 
 # -- the command --------------------------------------------------------------------------
 
+def _warn_increments(runs: list[dict]) -> None:
+    """Each distinct Eq. 4.26 warning of the planned runs once, on stderr, before any
+    run starts (a sweep over seeds at one small S_critical says it once, not per run)."""
+    from mesolab.lattice.scenario import increment_warning
+
+    counts: dict[str, int] = {}
+    for planned in runs:
+        warning = increment_warning(planned["scenario"])
+        if warning:
+            counts[warning] = counts.get(warning, 0) + 1
+    for warning, count in counts.items():
+        print(f"mesolab sweep: warning: {count} of {len(runs)} run(s): {warning}",
+              file=sys.stderr, flush=True)
+
+
 def run(args) -> int:
     from mesolab import __version__
     from mesolab.core.checkpoint import forget_output
@@ -487,6 +502,7 @@ def run(args) -> int:
     runs = plan_runs(base, vary)
     out = Path(args.out) if args.out else Path("runs") / f"{Path(args.scenario).stem}-sweep"
     _check_folder(out, runs, args.resume, args.overwrite)
+    _warn_increments(runs)
     if getattr(args, "dry_run", False):
         # every combination is validated by now, and the folder judged: what would run,
         # and where
