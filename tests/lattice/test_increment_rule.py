@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from lattice_helpers import tiny_scenario
 
 from mesolab.cli import main
 from mesolab.config import tomllib  # tomli before Python 3.11
@@ -15,28 +16,6 @@ from mesolab.lattice.scenario import critical_steps, increment_warning, parse_sc
 
 S_CRITICAL = scenarios.S_CRITICAL
 
-# one-phase, 10 x 10 cells: S_critical = 0.002 * 0.0002 / step
-SCENARIO = """
-[specimen]
-dimension = 2
-size = [0.02, 0.02]
-cell = 0.002
-seed = 1
-
-[material]
-eps_min = 0.0002
-p = 0.6
-
-[loading]
-test = "{test}"
-step = {step}
-max_strain = 0.0006
-stop_at_fraction_of_peak = 0.3
-
-[output]
-every = 20
-vtk_every = 0
-"""
 
 THREE_PHASE = """
 [specimen]
@@ -53,7 +32,7 @@ step = 2e-8
 
 
 def scenario(test="tension", step="'auto'"):
-    return parse_scenario(tomllib.loads(SCENARIO.format(test=test, step=step)))
+    return parse_scenario(tomllib.loads(tiny_scenario(test, step, 0.0006)))
 
 
 def test_the_auto_increment_sits_on_the_rule_and_is_not_warned_about():
@@ -87,7 +66,7 @@ def test_compression_has_the_thesis_s_bound_of_500_nu():
 
 
 def test_torsion_counts_the_mid_edge_displacement():
-    text = SCENARIO.format(test="torsion", step="'auto'").replace(
+    text = tiny_scenario("torsion", "'auto'", 0.0006).replace(
         "dimension = 2\nsize = [0.02, 0.02]", "dimension = 3\nsize = [0.02, 0.02, 0.04]")
     chosen = parse_scenario(tomllib.loads(text.replace("p = 0.6", "p = 0.6\nk_t = 0.6")))
     rotation = step_size(chosen, 0.0002)  # rad a step: 0.8 nm at 10 mm from the axis
@@ -98,13 +77,13 @@ def test_torsion_counts_the_mid_edge_displacement():
 
 def test_run_records_s_critical_and_warns_even_when_quiet(tmp_path, capsys):
     path = tmp_path / "fast.toml"
-    path.write_text(SCENARIO.format(test="tension", step=4e-9))
+    path.write_text(tiny_scenario("tension", 4e-9, 0.0006))
     assert main(["run", str(path), "--out", str(tmp_path / "fast"), "--quiet"]) == 0
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and error[0].startswith("mesolab run: warning: loading.step")
     summary = json.loads((tmp_path / "fast" / "summary.json").read_text())
     assert summary["s_critical"] == pytest.approx(100)
-    path.write_text(SCENARIO.format(test="tension", step="'auto'"))
+    path.write_text(tiny_scenario("tension", "'auto'", 0.0006))
     assert main(["run", str(path), "--out", str(tmp_path / "auto"), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
     summary = json.loads((tmp_path / "auto" / "summary.json").read_text())
@@ -113,7 +92,7 @@ def test_run_records_s_critical_and_warns_even_when_quiet(tmp_path, capsys):
 
 def test_a_sweep_says_each_warning_once_before_it_runs(tmp_path, capsys):
     path = tmp_path / "base.toml"
-    path.write_text(SCENARIO.format(test="tension", step=4e-9))
+    path.write_text(tiny_scenario("tension", 4e-9, 0.0006))
     assert main(["sweep", str(path), "--out", str(tmp_path / "study"), "--dry-run",
                  "--vary", "specimen.seed=1..3", "--vary", "loading.step=4e-9,8e-10"]) == 0
     error = capsys.readouterr().err.strip().splitlines()

@@ -80,7 +80,8 @@ def test_a_resumed_run_rates_only_the_steps_of_this_invocation():
 
 def test_a_run_without_a_terminal_prints_progress_lines(tmp_path, monkeypatch, capsys):
     """Redirected to a log (no tty: no bar), a run that is not quiet reports on stderr;
-    --quiet keeps it silent."""
+    --quiet keeps it silent but for warnings (this scenario's step is below Eq. 4.26's
+    bound)."""
     monkeypatch.setattr(runner, "PROGRESS_SECONDS", 0.0)
     path = write_scenario(tmp_path)
     assert main(["run", str(path), "--out", str(tmp_path / "loud")]) == 0
@@ -89,7 +90,8 @@ def test_a_run_without_a_terminal_prints_progress_lines(tmp_path, monkeypatch, c
     steps = [int(s.replace(" ", "")) for s in found]
     assert len(steps) > 3 and steps == sorted(steps)
     assert main(["run", str(path), "--out", str(tmp_path / "quiet"), "--quiet"]) == 0
-    assert "step" not in capsys.readouterr().err
+    lines = capsys.readouterr().err.splitlines()
+    assert [line for line in lines if not line.startswith("mesolab run: warning:")] == []
 
 
 def test_past_its_bound_a_line_gives_no_time_left():

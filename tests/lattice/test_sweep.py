@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from lattice_helpers import tiny_scenario
 
 from mesolab.cli import main
 from mesolab.errors import InputError
@@ -14,26 +15,7 @@ from mesolab.lattice import sweep as sweep_module
 from mesolab.lattice.sweep import folder_name, group_statistics, plan_runs
 
 # one-phase, 10 x 10 cells, to failure in about a second a run
-SCENARIO = """
-[specimen]
-dimension = 2
-size = [0.02, 0.02]
-cell = 0.002
-seed = 1
-
-[material]
-eps_min = 0.0002
-p = 0.6
-
-[loading]
-test = "tension"
-max_strain = 0.001
-stop_at_fraction_of_peak = 0.3
-
-[output]
-every = 20
-vtk_every = 0
-"""
+SCENARIO = tiny_scenario()
 
 
 @pytest.fixture
