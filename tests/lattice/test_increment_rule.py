@@ -11,11 +11,13 @@ from lattice_helpers import tiny_scenario
 
 from mesolab.cli import main
 from mesolab.config import tomllib  # tomli before Python 3.11
-from mesolab.lattice import scenario as scenarios
-from mesolab.lattice.scenario import critical_steps, increment_warning, parse_scenario, step_size
-
-S_CRITICAL = scenarios.S_CRITICAL
-
+from mesolab.lattice.scenario import (
+    S_CRITICAL,
+    critical_steps,
+    increment_warning,
+    parse_scenario,
+    step_size,
+)
 
 THREE_PHASE = """
 [specimen]
@@ -42,6 +44,7 @@ def test_the_auto_increment_sits_on_the_rule_and_is_not_warned_about():
             S_CRITICAL)
         assert increment_warning(chosen) is None
     assert increment_warning(scenario(step=8e-10)) is None  # exactly 500
+    assert increment_warning(scenario(step=8.01e-10)) is not None  # 499.4
 
 
 def test_a_step_below_the_rule_is_warned_about_in_one_line_naming_the_key():
@@ -58,7 +61,7 @@ def test_the_weakest_phase_sets_s_critical():
     assert "= 25 " in warning and "weakest eps_min 0.0005" in warning
 
 
-def test_compression_has_the_thesis_s_bound_of_500_nu():
+def test_compression_has_the_thesis_bound_of_500_nu():
     # S = 200: below 500, above 500 nu for any nu <= 1/3
     assert increment_warning(scenario("tension", 2e-9)) is not None
     assert increment_warning(scenario("compression", 2e-9)) is None

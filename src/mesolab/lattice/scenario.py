@@ -431,7 +431,7 @@ def increment_warning(scenario: Scenario) -> str | None:
     steps = critical_steps(scenario, eps_min, float(scenario.loading.step))
     compression = scenario.loading.test == "compression"
     bound = S_CRITICAL_COMPRESSION if compression else S_CRITICAL
-    if steps >= bound:
+    if steps >= bound * (1.0 - 1e-9):  # a step given as exactly the bound's is not below it
         return None
     auto = float(scenario.loading.step) * steps / S_CRITICAL  # S_critical goes as 1/t
     rule = "500 nu (compression, nu <= 1/3: 167)" if compression else "500"
