@@ -422,8 +422,8 @@ def increment_warning(scenario: Scenario) -> str | None:
     and 500 nu in compression (Sect. 4.9.4); below it results may depend on the
     increment (in mesolab chiefly the stress calibration, whose elastic fit then falls
     inside the loading's transient: docs/verification.md, Sect. 5.4, "The thesis's own
-    increment"). The step is allowed, for studies of exactly that, but not silently. None when the rule holds (always for
-    ``step = "auto"``).
+    increment"). The step is allowed, for studies of exactly that, but not silently.
+    None when the rule holds (always for ``step = "auto"``).
     """
     if scenario.loading.step == "auto":
         return None
