@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from mesolab.errors import InputError
-from mesolab.specimen.build import SpecimenConfig, build_specimen, notch_box
+from mesolab.specimen.build import SpecimenConfig, build_specimen, flaw_box, notch_box
 
 
 def _beams_through_box(position, beams, lower, upper, samples=41):
@@ -73,4 +73,32 @@ def test_3d_notch_longer_than_the_specimen_is_refused_not_clipped():
                             notches=[{"x": 0.015, "y": 0.015, "z": 0.0, "width": 0.004,
                                       "depth": 0.01, "length": 0.05}])
     with pytest.raises(InputError, match=r"length 0\.05 m .* sticks out .* along y"):
+        build_specimen(config)
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_interior_flaw_removes_exactly_the_beams_through_it(dimension):
+    # Sect. 4.9.3's "small imperfection in the middle": a box inside the specimen
+    side, cell = (0.04, 0.002) if dimension == 2 else (0.03, 0.003)
+    flaw = {"centre": [side / 2] * dimension, "size": [0.01, 0.001, 0.01][:dimension]}
+    config = SpecimenConfig(dimension=dimension, size=[side] * dimension, cell=cell,
+                            seed=1, flaws=[flaw])
+    uncut = build_specimen(config.model_copy(update={"flaws": []}))
+    cut = build_specimen(config)
+    lower, upper = flaw_box(config.flaws[0], 0, config.size)
+    np.testing.assert_allclose(upper - lower, flaw["size"])
+    assert not _beams_through_box(cut.position, cut.beams, lower, upper).any()
+    crossing = _beams_through_box(uncut.position, uncut.beams, lower, upper)
+    # a slit one cell thin still cuts every beam that crosses its plane within it
+    assert crossing.sum() >= 3 and len(cut.beams) == len(uncut.beams) - crossing.sum()
+
+
+@pytest.mark.parametrize("flaw,text", [
+    ({"centre": [0.02, 0.02, 0.02], "size": [0.01, 0.001]}, r"centre must have 2 entries"),
+    ({"centre": [0.02, 0.02], "size": [0.01, 0.0]}, r"size must be > 0 m"),
+    ({"centre": [0.038, 0.02], "size": [0.01, 0.001]}, r"must lie inside the specimen"),
+])
+def test_bad_flaw_is_refused_with_its_key(flaw, text):
+    config = SpecimenConfig(dimension=2, size=[0.04, 0.04], cell=0.002, flaws=[flaw])
+    with pytest.raises(InputError, match=r"specimen\.flaws\[0\]" + ".*" + text):
         build_specimen(config)

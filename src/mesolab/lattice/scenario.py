@@ -362,12 +362,14 @@ def parse_scenario(data: dict) -> Scenario:
     from mesolab.loading.geometry import derive_specimen
 
     tables["specimen"] = derive_specimen(tables["specimen"], tables["loading"])
-    from mesolab.specimen.build import notch_box
+    from mesolab.specimen.build import flaw_box, notch_box
 
     for index, notch in enumerate(tables["specimen"].notches):
         # off every face, deeper than the specimen, sticking out of it, or a 3D key in
         # 2D: refused with the scenario, before the output folder is touched
         notch_box(notch, index, tables["specimen"].size)
+    for index, flaw in enumerate(tables["specimen"].flaws):
+        flaw_box(flaw, index, tables["specimen"].size)
     return Scenario(**tables)
 
 

@@ -52,6 +52,16 @@ class Notch(Strict):
     width_axis: Literal["x", "y", "z"] | None = None
 
 
+class Flaw(Strict):
+    """An interior imperfection: an axis-aligned box inside the specimen whose crossing
+    beams are removed, by the notch's rule (Sect. 4.9.3's "small imperfection in the
+    middle"). ``centre`` and ``size`` (m) have one entry per dimension; the box must lie
+    inside the specimen (a cut from a face is a :class:`Notch`)."""
+
+    centre: list[float] = Field(min_length=2, max_length=3)
+    size: list[float] = Field(min_length=2, max_length=3)
+
+
 class Rotation(Strict):
     """Rotation of the generated specimen and its loading frame (objectivity checks)."""
 
@@ -75,6 +85,7 @@ class SpecimenConfig(Strict):
     r_max: float = Field(1.9, gt=1.0, le=4.0)
     min_angle: float = Field(20.0, ge=0, lt=90)
     notches: list[Notch] = Field(default_factory=list)
+    flaws: list[Flaw] = Field(default_factory=list)
     seed: int = Field(1, ge=0)
     rotation: Rotation | None = None
     precision: Literal["float64", "float32"] = "float64"
@@ -175,8 +186,33 @@ def notch_box(notch: Notch, index: int, size) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
+def flaw_box(flaw: Flaw, index: int, size) -> tuple[np.ndarray, np.ndarray]:
+    """The flaw as an axis-aligned box (lower, upper corners), m; refused with a one-line
+    :class:`~mesolab.errors.InputError` unless it has the specimen's dimension, positive
+    sides and lies inside the specimen."""
+    size = np.asarray(size, float)
+    dimension = len(size)
+    key = f"specimen.flaws[{index}]"
+    for name in ("centre", "size"):
+        value = getattr(flaw, name)
+        if len(value) != dimension:
+            raise InputError(f"{key}.{name} must have {dimension} entries for a "
+                             f"{dimension}D specimen (got {value})")
+    sides = np.asarray(flaw.size, float)
+    if np.any(sides <= 0):
+        raise InputError(f"{key}.size must be > 0 m along every axis (got {flaw.size})")
+    centre = np.asarray(flaw.centre, float)
+    lower, upper = centre - sides / 2, centre + sides / 2
+    scale = 1e-9 * float(size.max())
+    if np.any(lower < -scale) or np.any(upper > size + scale):
+        raise InputError(f"{key} (centre {flaw.centre}, size {flaw.size} m) must lie inside "
+                         f"the specimen of size {size.tolist()} m; a cut from a face is a "
+                         "notch (specimen.notches)")
+    return lower, upper
+
+
 def build_specimen(config: SpecimenConfig) -> Specimen:
-    """Random lattice of the configured box with its notches cut (Sect. 4.5.1)."""
+    """Random lattice of the configured box with its notches and flaws cut (Sect. 4.5.1)."""
     rng = np.random.default_rng(config.seed)
     g = config.cell
     points = random_points(config.size, g, config.irregularity, rng)
@@ -185,6 +221,7 @@ def build_specimen(config: SpecimenConfig) -> Specimen:
     else:
         beams = proximity_beams(points, config.r_max * g, config.min_angle)
     boxes = [notch_box(n, i, config.size) for i, n in enumerate(config.notches)]
+    boxes += [flaw_box(f, i, config.size) for i, f in enumerate(config.flaws)]
     if boxes:
         beams = remove_beams_in_boxes(points, beams, boxes)
     points, beams, _ = drop_orphan_nodes(points, beams)
