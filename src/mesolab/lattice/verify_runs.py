@@ -21,11 +21,15 @@ def _toml_value(value) -> str:
         return json.dumps(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        # an inline table (a notch, a flaw): repr() would write Python, not TOML
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
     return repr(value)
 
 
 def dump_toml(data: dict) -> str:
-    """TOML text of a scenario (tables of scalars and lists, as the cases use)."""
+    """TOML text of a scenario (tables of scalars, lists and inline tables, as the cases
+    use); ``tomllib`` reads it back to ``data``."""
     lines = []
     for table, values in data.items():
         lines.append(f"[{table}]")
