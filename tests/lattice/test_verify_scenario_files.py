@@ -12,6 +12,7 @@ from mesolab.lattice.scenario import parse_scenario
 from mesolab.lattice.verify_bending import bending
 from mesolab.lattice.verify_calibration import one_phase
 from mesolab.lattice.verify_cases import concrete, size_effect_scenarios
+from mesolab.lattice.verify_mesh import mesh_scenario
 from mesolab.lattice.verify_nonlocal import nonlocal_scenario
 from mesolab.lattice.verify_nooru_mohamed import nooru_mohamed
 from mesolab.lattice.verify_runs import dump_toml
@@ -20,6 +21,8 @@ from mesolab.lattice.verify_two_phase import two_phase
 SCENARIOS = {
     "calibration, notched tension": lambda: one_phase("tension", 0.1, 0.001, 0.025, 0.001,
                                                       notch=True),
+    "mesh, flawed": lambda: mesh_scenario("b", 3),
+    "mesh, regular": lambda: mesh_scenario("a", 1, step=2e-9),
     "two_phase": lambda: two_phase(0.05, 0.002, 0.25, 2),
     "tension_density": lambda: concrete((0.05, 0.05), 0.002, 0.4, 1),
     "size_effect": lambda: size_effect_scenarios(True)[0][2],

@@ -56,3 +56,22 @@ def test_compression_poisson_ratio_rises_from_0_2_after_the_elastic_regime(tmp_p
     result = verify_cases.case_compression(tmp_path, quick=True)
     for label, ok in result["checks"]:
         assert ok, label
+
+
+def test_mesh_randomness_and_type_set_the_brittleness(tmp_path):
+    """Sect. 4.9.3 (Table 4.7, Figs. 4.31-4.32), g = 5 mm, lattices 1-3, about 20 s: the
+    regular Delaunay mesh (a) is more brittle than the irregular one (c, s = 1.2 g), and
+    Delaunay (b) more brittle than the non-Delaunay mesh (e), by Sect. 5.1's post- over
+    pre-peak energy. Measured (docs/verification.md): a < c on 10 of 10 lattices, b < e
+    on 9 of 10; here the lattices' medians."""
+    import numpy as np
+
+    from mesolab.analysis.curves import energy_ductility
+    from mesolab.lattice.verify_mesh import mesh_scenario
+
+    def median(name: str, seeds) -> float:
+        return float(np.median([energy_ductility(verify_runs.run_scenario(
+            mesh_scenario(name, seed), tmp_path / name / str(seed))) for seed in seeds]))
+
+    assert median("a", (1,)) < median("c", (1, 2, 3))
+    assert median("b", (1, 2, 3)) < median("e", (1, 2, 3))

@@ -13,9 +13,9 @@ mesolab's stress is normalised so that a one-phase specimen's elastic slope equa
 the report), so its numbers are indicative; the full suite uses larger ones.
 
 This module holds the command line and the report; the cases are in
-``verify_cases`` (Sect. 5.1 in ``verify_calibration`` and ``verify_nooru_mohamed``, 5.2
-in ``verify_two_phase``, 5.7 in ``verify_bending``), the running and reading back of
-their scenarios in ``verify_runs``.
+``verify_cases`` (Sect. 4.9.3-4.9.4 in ``verify_mesh``, Sect. 5.1 in
+``verify_calibration`` and ``verify_nooru_mohamed``, 5.2 in ``verify_two_phase``, 5.7 in
+``verify_bending``), the running and reading back of their scenarios in ``verify_runs``.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ MESHES = typing.get_args(SpecimenConfig.model_fields["mesh"].annotation)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (10-14 min on 2 "
+                        help="smaller specimens, coarser g, fewer seeds (13-17 min on 2 "
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
@@ -69,11 +69,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", type=int, default=None, metavar="N",
                         help="run the seed-sensitive cases (two_phase, tension_density, "
                              "tension_grading, size_effect with seeds 1..N instead of the "
-                             "mode's 2-3; nonlocal, bending and nooru_mohamed on "
-                             "specimens 1..N instead of one): their trends lie within "
-                             "a few seeds' scatter (N >= 2)")
+                             "mode's 2-3; mesh on lattices 1..N instead of 3 or 10; "
+                             "nonlocal, bending and nooru_mohamed on specimens 1..N "
+                             "instead of one): their trends lie within a few seeds' "
+                             "scatter (N >= 2)")
     parser.add_argument("--mesh", choices=MESHES, default=None,
-                        help="build every lattice of the suite with this mesh (default: "
+                        help="build every lattice of the suite with this mesh, but "
+                             "the mesh case's, which compares meshes (default: "
                              "the cases' own, Delaunay); 'grid' is the thesis's "
                              "non-Delaunay method of its 2D runs (r_max 1.9 g, alpha 20 "
                              "deg): in 2D a third more beams and twice the springs, in 3D "

@@ -81,11 +81,12 @@ def _run_label(out: Path) -> str:
         return str(out)
 
 
-def run_scenario(data: dict, out: Path) -> dict:
+def run_scenario(data: dict, out: Path, own_mesh: bool = False) -> dict:
     """Write ``out/scenario.toml`` and run it there (the same as ``mesolab run``).
 
     Under ``mesolab verify --mesh KIND`` the scenario's ``specimen.mesh`` is set to KIND
-    first (in ``data`` itself, so that the case sees what ran). Under ``mesolab verify
+    first (in ``data`` itself, so that the case sees what ran), unless ``own_mesh``: a
+    case that compares meshes keeps its own. Under ``mesolab verify
     --resume`` a run whose folder holds the same scenario is not
     repeated: a finished one (``summary.json``) is read back, an interrupted one
     continues from its checkpoint (bit-identical to an uninterrupted run). A folder
@@ -95,7 +96,7 @@ def run_scenario(data: dict, out: Path) -> dict:
     from mesolab.lattice.progress import ProgressLines
     from mesolab.lattice.scenario import parse_scenario
 
-    if _MESH["kind"] is not None:
+    if _MESH["kind"] is not None and not own_mesh:
         # in place: a case that reads its scenario again after the run (to rebuild the
         # specimen, e.g. tension_density's section stress) must see the mesh that ran
         data["specimen"]["mesh"] = _MESH["kind"]
