@@ -499,3 +499,16 @@ def test_only_given_twice_runs_both(tmp_path, monkeypatch):
     assert verify.run(argparse.Namespace(out=str(tmp_path), quick=True,
                                          only=["a", "b,a"])) == 0
     assert calls == ["a", "b"]
+
+
+def test_a_case_comparing_meshes_keeps_its_own_under_the_mesh_option(tmp_path, monkeypatch):
+    """``run_scenario(..., own_mesh=True)`` (the mesh case, Table 4.7) is not rebuilt on
+    the suite's ``--mesh``: its scenario file and lattice stay Delaunay."""
+    monkeypatch.setitem(verify_runs._MESH, "kind", "grid")
+    data = _small()
+    data["specimen"]["mesh"] = "delaunay"
+    kept = verify_runs.run_scenario(data, tmp_path / "kept", own_mesh=True)
+    changed = verify_runs.run_scenario(_small(), tmp_path / "changed")
+    assert 'mesh = "delaunay"' in (tmp_path / "kept" / "scenario.toml").read_text()
+    assert 'mesh = "grid"' in (tmp_path / "changed" / "scenario.toml").read_text()
+    assert changed["beams"] > 1.2 * kept["beams"]
