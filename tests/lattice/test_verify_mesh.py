@@ -109,6 +109,7 @@ def test_every_check_passes_on_runs_that_behave_as_the_thesis_says(monkeypatch, 
 @pytest.mark.parametrize("changed,failing", [
     ({"a": 0.3}, 0),                 # the regular Delaunay mesh the least brittle
     ({"d": 0.001}, 1),               # the grid mesh's irregularity matters more
+    ({"d": 0.0}, 1),                 # no post-peak energy at all: fails, does not crash
     ({"h": 0.05}, 2),                # the coarse mesh brittle
     ({"b": 0.2, "c": 0.3}, 3),       # Delaunay less brittle than the grid mesh
 ])

@@ -200,8 +200,10 @@ def case_mesh(out: Path, quick: bool) -> dict:
     b_e = _ranks(duct["b"], duct["e"])
     strain_b_e = _ranks([r["strain_at_peak"] for r in runs["b"]],
                         [r["strain_at_peak"] for r in runs["e"]])
-    delaunay_effect = abs(math.log(median["c"] / median["a"]))
-    grid_effect = abs(math.log(median["f"] / median["d"]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # a zero or NaN median (no post-peak branch) gives inf / NaN and fails the check
+        delaunay_effect = abs(float(np.log(np.divide(median["c"], median["a"]))))
+        grid_effect = abs(float(np.log(np.divide(median["f"], median["d"]))))
     strain_b = mean_error([r["strain_at_peak"] for r in runs["b"]])[0]
     strain_e = mean_error([r["strain_at_peak"] for r in runs["e"]])[0]
     close, far = abs(peak[2e-8] - peak[2e-9]), abs(peak[2e-7] - peak[2e-9])
