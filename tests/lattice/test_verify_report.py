@@ -512,3 +512,14 @@ def test_a_case_comparing_meshes_keeps_its_own_under_the_mesh_option(tmp_path, m
     assert 'mesh = "delaunay"' in (tmp_path / "kept" / "scenario.toml").read_text()
     assert 'mesh = "grid"' in (tmp_path / "changed" / "scenario.toml").read_text()
     assert changed["beams"] > 1.2 * kept["beams"]
+
+
+def test_finite_median_skips_runs_without_a_value_and_is_nan_without_any():
+    import warnings
+
+    from mesolab.lattice.verify_statistics import finite_median
+
+    assert finite_median([0.3, float("nan"), 0.1, 0.2]) == pytest.approx(0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's nanmedian warned on an all-NaN set
+        assert np.isnan(finite_median([float("nan")] * 3))

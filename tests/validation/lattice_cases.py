@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mesolab.analysis.cracks import main_axis_angle
 from mesolab.lattice.runner import LatticeRun
 from mesolab.lattice.scenario import parse_scenario
 
@@ -27,7 +28,4 @@ def broken_beams(run):
 
 def principal_angle(points: np.ndarray) -> float:
     """Angle (degrees, 0-180) of the main axis of a 2D point cloud from the x axis."""
-    centred = points - points.mean(axis=0)
-    _, vectors = np.linalg.eigh(centred.T @ centred)
-    main = vectors[:, -1]
-    return float(np.degrees(np.arctan2(main[1], main[0])) % 180.0)
+    return main_axis_angle(points)

@@ -1,6 +1,8 @@
-"""Path and curvature of the macro-cracks of a Nooru-Mohamed run (Sect. 5.1, Fig. 5.11).
+"""Path and curvature of the macro-cracks of a Nooru-Mohamed run (Sect. 5.1, Fig. 5.11),
+and the main axis of a cloud of removed beams (Fig. 5.7's inclination in shear).
 
-Read from a run's last VTK snapshot: which beams are broken and where they were.
+Read from a run's last VTK snapshot (or its ``broken.csv``): which beams are broken and
+where they were.
 """
 
 from __future__ import annotations
@@ -19,6 +21,22 @@ TIP_REACH = 2.0
 CURVE_MIN_REACH = 6.0
 #: ... with at least this many broken beams in each half
 CURVE_MIN_BEAMS = 5
+
+
+def main_axis_angle(points: np.ndarray) -> float:
+    """Angle of the main axis of a 2D point cloud from the x axis, degrees in [0, 180).
+
+    The eigenvector of the largest eigenvalue of the cloud's scatter matrix: the line
+    that removed beams' centres follow when they form one crack. NaN for fewer than two
+    points.
+    """
+    points = np.asarray(points, dtype=float)[:, :2]
+    if len(points) < 2:
+        return float("nan")
+    centred = points - points.mean(axis=0)
+    _, vectors = np.linalg.eigh(centred.T @ centred)
+    main = vectors[:, -1]
+    return float(np.degrees(np.arctan2(main[1], main[0])) % 180.0)
 
 
 def last_snapshot(out: Path) -> Path:

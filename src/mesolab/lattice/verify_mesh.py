@@ -34,7 +34,7 @@ import numpy as np
 from mesolab.analysis.curves import energy_ductility
 from mesolab.lattice.scenario import S_CRITICAL
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
-from mesolab.lattice.verify_statistics import mean_error, quartiles, sign_test
+from mesolab.lattice.verify_statistics import finite_median, mean_error, quartiles, sign_test
 
 #: Table 4.7: mesh generation, g (m), s / g
 SPECIMENS = {"a": ("delaunay", 0.005, 0.0), "b": ("delaunay", 0.005, 0.6),
@@ -124,8 +124,7 @@ def case_mesh(out: Path, quick: bool) -> dict:
             runs.setdefault(name, []).append(run_scenario(data, folder, own_mesh=True))
             scenarios.setdefault(name, []).append(data)
     duct = {n: [energy_ductility(r) for r in rs] for n, rs in runs.items()}
-    median = {n: float(np.nanmedian(v)) if np.isfinite(v).any() else float("nan")
-              for n, v in duct.items()}
+    median = {n: finite_median(v) for n, v in duct.items()}
     rows = []
     for name, rs in runs.items():
         mean, error = mean_error([r["peak_stress"] for r in rs])
@@ -170,7 +169,7 @@ def case_mesh(out: Path, quick: bool) -> dict:
                     f"{', '.join(str(s) for s in increment_seeds)}: peak "
                     f"{peak[step] / 1e6:.3f} MPa at "
                     f"{np.mean([r['strain_at_peak'] for r in rs]):.3e}, post/pre-peak "
-                    f"energy {np.nanmedian([energy_ductility(r) for r in rs]):.3f}")
+                    f"energy {finite_median([energy_ductility(r) for r in rs]):.3f}")
     n = len(seeds)
     counted = (lambda k: "") if n == 1 else (lambda k: f", {k} of {n} lattices")
     # At the fixed t of Sect. 4.9.3, S_critical = g eps_min / t is 200 / 500 / 1200 for
@@ -183,7 +182,7 @@ def case_mesh(out: Path, quick: bool) -> dict:
                    for seed in seeds] for name in ("g", "h")}
     auto_duct = {name: [energy_ductility(r) for r in rs] for name, rs in auto.items()}
     auto_duct["e"] = duct["e"]
-    auto_median = {k: float(np.nanmedian(v)) for k, v in auto_duct.items()}
+    auto_median = {k: finite_median(v) for k, v in auto_duct.items()}
     rows.append(f"Fig. 4.33's cell sizes at one S_critical (500, the auto step: t = "
                 f"{auto['g'][0]['step_size']:.2g} / 2e-08 / {auto['h'][0]['step_size']:.2g}"
                 f" m): post/pre-peak energy, medians, g = 2 / 5 / 12 mm "

@@ -52,6 +52,14 @@ def quartiles(values) -> str:
     return f"quartiles {low:.2f}-{high:.2f}"
 
 
+def finite_median(values) -> float:
+    """Median of the finite values, NaN (without a warning) when there are none: a
+    ductility is NaN for a run that never softened to half its peak."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    return float(np.median(values)) if len(values) else float("nan")
+
+
 def mean_error(values) -> tuple[float, float]:
     """Mean and its standard error (sample std / sqrt(n); NaN for one value)."""
     values = np.asarray(values, dtype=float)
