@@ -16,6 +16,7 @@ from mesolab.lattice.verify_mesh import mesh_scenario
 from mesolab.lattice.verify_nonlocal import nonlocal_scenario
 from mesolab.lattice.verify_nooru_mohamed import nooru_mohamed
 from mesolab.lattice.verify_runs import dump_toml
+from mesolab.lattice.verify_shear import shear_scenario
 from mesolab.lattice.verify_two_phase import two_phase
 
 SCENARIOS = {
@@ -23,6 +24,7 @@ SCENARIOS = {
                                                       notch=True),
     "mesh, flawed": lambda: mesh_scenario("b", 3),
     "mesh, regular": lambda: mesh_scenario("a", 1, step=2e-9),
+    "shear": lambda: shear_scenario(0.05, 0.002, 0.01, "rough", 3),
     "two_phase": lambda: two_phase(0.05, 0.002, 0.25, 2),
     "tension_density": lambda: concrete((0.05, 0.05), 0.002, 0.4, 1),
     "size_effect": lambda: size_effect_scenarios(True)[0][2],
