@@ -83,6 +83,11 @@ def face_share(summary: dict, size: float) -> float:
     return float(np.mean((height <= INNER_BAND[0]) | (height >= INNER_BAND[1])))
 
 
+def _below(first: list[float], second: list[float]) -> int:
+    """On how many lattices ``first`` < ``second`` (a NaN on either side counts as not)."""
+    return sum(a < b for a, b in zip(first, second, strict=True))
+
+
 def case_shear(out: Path, quick: bool) -> dict:
     """Fig. 5.7's three settings on several lattices (quick: 5 cm at g = 2 mm, about a
     minute; full: the thesis's 10 cm at g = 1 mm; lattices 1-3, ``--seeds N``)."""
@@ -120,7 +125,6 @@ def case_shear(out: Path, quick: bool) -> dict:
     rows.append(f"removed beams with smooth against rough edges, p = 0.6 ('more "
                 f"pronounced cracks' with smooth edges): {np.mean(broken['a']):.0f} against "
                 f"{np.mean(broken['b']):.0f}: reported, not checked")
-    counted = lambda a, b: sum(x < y for x, y in zip(a, b, strict=True))  # noqa: E731
     n = len(seeds)
     unread = {name: sum(not np.isfinite(v) for v in values)
               for name, values in inclination.items()}
@@ -137,12 +141,12 @@ def case_shear(out: Path, quick: bool) -> dict:
         (f"the shear crack steeper with increasing p (Sect. 5.1, Fig. 5.7 b, c): rough "
          f"edges, p = 0.6 more inclined than p = 0.01 ({mean['b']:.1f} against "
          f"{mean['c']:.1f} deg; {difference(inclination['b'], inclination['c'], 1.0, 'deg', 1)}"
-         f"; {counted(inclination['c'], inclination['b'])} of {n} lattices)",
+         f"; {_below(inclination['c'], inclination['b'])} of {n} lattices)",
          mean["b"] > mean["c"]),
         (f"the shear crack less steep with smooth edges (Sect. 5.1, Fig. 5.7 a, b): p = 0.6, "
          f"smooth less inclined than rough ({mean['a']:.1f} against {mean['b']:.1f} deg; "
          f"{difference(inclination['a'], inclination['b'], 1.0, 'deg', 1)}; "
-         f"{counted(inclination['a'], inclination['b'])} of {n} lattices)",
+         f"{_below(inclination['a'], inclination['b'])} of {n} lattices)",
          mean["a"] < mean["b"]),
     ]
     return {"title": "Simple shear, one-phase (Sect. 5.1, Fig. 5.7)",
