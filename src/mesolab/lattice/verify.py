@@ -49,7 +49,7 @@ MESHES = typing.get_args(SpecimenConfig.model_fields["mesh"].annotation)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (14-18 min on 2 "
+                        help="smaller specimens, coarser g, fewer seeds (15-25 min on 2 "
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
