@@ -37,7 +37,7 @@ from mesolab.lattice.verify_calibration import case_calibration
 from mesolab.lattice.verify_mesh import case_mesh
 from mesolab.lattice.verify_nonlocal import case_nonlocal
 from mesolab.lattice.verify_nooru_mohamed import case_nooru_mohamed
-from mesolab.lattice.verify_runs import run_scenario, seeds_for
+from mesolab.lattice.verify_runs import literal_peak_stress, run_scenario, seeds_for
 from mesolab.lattice.verify_shear import case_shear
 from mesolab.lattice.verify_statistics import (
     difference,
@@ -107,11 +107,6 @@ def concrete(size, cell, fraction, seed, test="tension", d_range=(0.002, 0.008),
 
 # -- the cases ---------------------------------------------------------------------------
 def case_tension_density(out: Path, quick: bool) -> dict:
-    from mesolab.analysis.stress import thesis_stress_from_calibrated
-    from mesolab.lattice.runner import LatticeRun
-    from mesolab.lattice.scenario import parse_scenario
-    from mesolab.lattice.setup_from_scenario import materials_and_phases
-
     # The thesis: 200 x 200 mm, g = 1 mm, 25 % and 50 %, five runs each. Quick: 5 x 5 cm,
     # g = 2 mm, three seeds (one coarse run is dominated by where its few cracks fall);
     # full: 10 x 10 cm, g = 1 mm (~3 min a run on one core), two seeds.
@@ -120,15 +115,8 @@ def case_tension_density(out: Path, quick: bool) -> dict:
     fractions = (0.25, 0.4, 0.5)  # 0.6 cannot be placed with the 1.1 (D1+D2)/2 rule
 
     def literal(data: dict, summary: dict) -> tuple[float, float, int]:
-        # Eq. 4.24 as printed (F/A = sum k_l E eps |n.n_A| over the crossing beams) and
-        # per crossing beam, at the peak; the section is rebuilt from the same scenario
-        # (deterministic) because the run keeps its gauge to itself.
-        scenario = parse_scenario(data)
-        specimen, materials, phase = materials_and_phases(scenario)
-        gauge = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
-                           specimen=specimen).gauge
-        factor, count = summary["stress_scale_lambda"], len(gauge.section)
-        total = thesis_stress_from_calibrated(summary["peak_stress"], factor, gauge.k_sum)
+        # Eq. 4.24 as printed at the peak, and per crossing beam
+        total, count = literal_peak_stress(data, summary, out)
         return total, total / count, count
 
     table = []

@@ -33,7 +33,7 @@ import numpy as np
 
 from mesolab.analysis.curves import energy_ductility
 from mesolab.lattice.scenario import S_CRITICAL
-from mesolab.lattice.verify_runs import run_scenario, seeds_for
+from mesolab.lattice.verify_runs import literal_peak_stress, run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import finite_median, mean_error, quartiles, sign_test
 
 #: Table 4.7: mesh generation, g (m), s / g
@@ -80,20 +80,9 @@ def _label(name: str) -> str:
 
 def _literal_peak(data: dict, summary: dict, out: Path) -> tuple[float, int]:
     """Fig. 4.34's un-normalised stress at the peak: Eq. 4.24's sum over the crossing
-    beams with E = 1 Pa, as the thesis plots it (the section rebuilt from the same,
-    deterministic scenario)."""
-    from mesolab.analysis.stress import thesis_stress_from_calibrated
-    from mesolab.lattice.runner import LatticeRun
-    from mesolab.lattice.scenario import parse_scenario
-    from mesolab.lattice.setup_from_scenario import materials_and_phases
-
-    scenario = parse_scenario(data)
-    specimen, materials, phase = materials_and_phases(scenario)
-    gauge = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
-                       specimen=specimen).gauge
-    total = thesis_stress_from_calibrated(summary["peak_stress"],
-                                          summary["stress_scale_lambda"], gauge.k_sum)
-    return total / MATERIAL["young"], len(gauge.section)
+    beams with E = 1 Pa, as the thesis plots it, and the number of those beams."""
+    total, count = literal_peak_stress(data, summary, out)
+    return total / MATERIAL["young"], count
 
 
 def _ranks(first: list[float], second: list[float]) -> int:

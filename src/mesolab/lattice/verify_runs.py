@@ -144,3 +144,22 @@ def runs_state(case_dir: Path) -> str:
         else:
             states.append(f"{name} started, nothing saved yet")
     return "; ".join(states)
+
+
+def literal_peak_stress(data: dict, summary: dict, out: Path) -> tuple[float, int]:
+    """Eq. 4.24 as printed (F/A = sum k_l E eps |n.n_A| over the crossing beams) at a
+    run's peak, Pa, and the number of those beams. The section is rebuilt from the same
+    (deterministic) scenario, because a run keeps its gauge to itself; ``out`` is only
+    handed to the rebuilt run, which writes nothing there."""
+    from mesolab.analysis.stress import thesis_stress_from_calibrated
+    from mesolab.lattice.runner import LatticeRun
+    from mesolab.lattice.scenario import parse_scenario
+    from mesolab.lattice.setup_from_scenario import materials_and_phases
+
+    scenario = parse_scenario(data)
+    specimen, materials, phase = materials_and_phases(scenario)
+    gauge = LatticeRun(scenario, out, quiet=True, materials=materials, phase=phase,
+                       specimen=specimen).gauge
+    total = thesis_stress_from_calibrated(summary["peak_stress"],
+                                          summary["stress_scale_lambda"], gauge.k_sum)
+    return total, len(gauge.section)
