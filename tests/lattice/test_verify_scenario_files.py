@@ -12,6 +12,7 @@ from mesolab.lattice.scenario import parse_scenario
 from mesolab.lattice.verify_bending import bending
 from mesolab.lattice.verify_calibration import one_phase
 from mesolab.lattice.verify_cases import concrete, size_effect_scenarios
+from mesolab.lattice.verify_compression_one_phase import EPS_MAX, compression_scenario
 from mesolab.lattice.verify_mesh import mesh_scenario
 from mesolab.lattice.verify_nonlocal import nonlocal_scenario
 from mesolab.lattice.verify_nooru_mohamed import nooru_mohamed
@@ -22,6 +23,10 @@ from mesolab.lattice.verify_two_phase import two_phase
 SCENARIOS = {
     "calibration, notched tension": lambda: one_phase("tension", 0.1, 0.001, 0.025, 0.001,
                                                       notch=True),
+    "compression_one_phase, eps_max": lambda: compression_scenario(
+        0.1, 0.002, 0.3, 2, "smooth", EPS_MAX, 0.004),
+    "compression_one_phase, rough": lambda: compression_scenario(
+        0.05, 0.002, 0.001, 1, "rough", None, 0.003),
     "mesh, flawed": lambda: mesh_scenario("b", 3),
     "mesh, regular": lambda: mesh_scenario("a", 1, step=2e-9),
     "shear": lambda: shear_scenario(0.05, 0.002, 0.01, "rough", 3),

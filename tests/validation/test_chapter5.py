@@ -75,3 +75,25 @@ def test_mesh_randomness_and_type_set_the_brittleness(tmp_path):
 
     assert median("a", (1,)) < median("c", (1, 2, 3))
     assert median("b", (1, 2, 3)) < median("e", (1, 2, 3))
+
+
+def test_eps_max_crushes_p_0_6_in_a_horizontal_band_and_leaves_p_0_001_alone(tmp_path):
+    """Sect. 5.1, Figs. 5.3-5.4 (Table 5.1 g and l), a 5 cm square at g = 2 mm, lattice
+    1, about 30 s: with eps_max = 0.002 the p = 0.6 square collapses before its global
+    strain reaches eps_max, the beams crushed in compression lying in one horizontal
+    band ("the main crack is horizontal"), and the strength rises with p; at p = 0.001
+    no beam is crushed, tension failures come first. Measured (docs/verification.md):
+    crushed band 5-11 deg from the horizontal at 5 cm, 28.9 against 6.7 MPa."""
+    from mesolab.lattice import verify_compression_one_phase as case
+
+    def run(p: float) -> dict:
+        data = case.compression_scenario(0.05, 0.002, p, 1, "smooth", case.EPS_MAX,
+                                         case.CRUSHING_MAX_STRAIN)
+        return verify_runs.run_scenario(data, tmp_path / f"p{p}")
+
+    stiff, soft = run(0.6), run(0.001)
+    assert abs(stiff["strain_at_peak"]) < case.EPS_MAX
+    assert case.crushed_share(stiff) > 0.0
+    assert case.crushed_axis(stiff) < case.HORIZONTAL_TOLERANCE
+    assert case.crushed_share(soft) == 0.0
+    assert abs(stiff["peak_stress"]) > 2.0 * abs(soft["peak_stress"])

@@ -14,8 +14,9 @@ the report), so its numbers are indicative; the full suite uses larger ones.
 
 This module holds the command line and the report; the cases are in
 ``verify_cases`` (Sect. 4.9.3-4.9.4 in ``verify_mesh``, Sect. 5.1 in
-``verify_calibration``, ``verify_shear`` and ``verify_nooru_mohamed``, 5.2 in ``verify_two_phase``, 5.7 in
-``verify_bending``), the running and reading back of their scenarios in ``verify_runs``.
+``verify_calibration``, ``verify_compression_one_phase``, ``verify_shear`` and
+``verify_nooru_mohamed``, 5.2 in ``verify_two_phase``, 5.7 in ``verify_bending``), the
+running and reading back of their scenarios in ``verify_runs``.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ MESHES = typing.get_args(SpecimenConfig.model_fields["mesh"].annotation)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
-                        help="smaller specimens, coarser g, fewer seeds (15-25 min on 2 "
+                        help="smaller specimens, coarser g, fewer seeds (20-30 min on 2 "
                              "idle cores; the full suite takes hours)")
     parser.add_argument("--out", default="mesolab-verify", metavar="DIR",
                         help="output folder (default: mesolab-verify)")
@@ -70,7 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the seed-sensitive cases (two_phase, tension_density, "
                              "tension_grading, size_effect with seeds 1..N instead of the "
                              "mode's 2-3; mesh on lattices 1..N instead of 3 or 10, shear "
-                             "instead of 3; "
+                             "instead of 3, compression_one_phase instead of 1 or 3; "
                              "nonlocal, bending and nooru_mohamed on specimens 1..N "
                              "instead of one): their trends lie within a few seeds' "
                              "scatter (N >= 2)")

@@ -1,7 +1,8 @@
 """The Chapter 5 cases of ``mesolab verify`` (Sect. 5.3-5.8), each beside the thesis.
 
 Sect. 4.9.3-4.9.4 (mesh type, density and increment, Table 4.7) is in ``verify_mesh``,
-Sect. 5.1 (the calibration of p) in ``verify_calibration`` and its simple shear in
+Sect. 5.1 (the calibration of p) in ``verify_calibration``, its compression with eps_max
+and rough edges in ``verify_compression_one_phase``, its simple shear in
 ``verify_shear``, its Nooru-Mohamed path
 4c in ``verify_nooru_mohamed``, Sect. 5.2 (aggregates without an interface) in
 ``verify_two_phase``, Sect. 5.5 (non-local strain) in ``verify_nonlocal`` and Sect. 5.7
@@ -13,7 +14,7 @@ A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
-statistical cases (mesh, shear, two_phase, tension_density, tension_grading, size_effect, and the
+statistical cases (mesh, compression_one_phase, shear, two_phase, tension_density, tension_grading, size_effect, and the
 lattices of nonlocal, bending and nooru_mohamed) take their seeds from
 :func:`~mesolab.lattice.verify_runs.seeds_for` (``--seeds N``) and state each trend with
 its standard error or, for bending and nonlocal, a sign test.
@@ -34,6 +35,7 @@ from mesolab.analysis.curves import (
 )
 from mesolab.lattice.verify_bending import case_bending
 from mesolab.lattice.verify_calibration import case_calibration
+from mesolab.lattice.verify_compression_one_phase import case_compression_one_phase
 from mesolab.lattice.verify_mesh import case_mesh
 from mesolab.lattice.verify_nonlocal import case_nonlocal
 from mesolab.lattice.verify_nooru_mohamed import case_nooru_mohamed
@@ -539,7 +541,9 @@ def case_tension_3d(out: Path, quick: bool) -> dict:
 
 
 #: the cases in the thesis's order (Sect. 5.1 first)
-CASES = {"mesh": case_mesh, "calibration": case_calibration, "shear": case_shear, "two_phase": case_two_phase,
+CASES = {"mesh": case_mesh, "calibration": case_calibration,
+         "compression_one_phase": case_compression_one_phase, "shear": case_shear,
+         "two_phase": case_two_phase,
          "tension_density": case_tension_density,
          "tension_grading": case_tension_grading, "size_effect": case_size_effect,
          "nonlocal": case_nonlocal, "bending": case_bending,
