@@ -151,7 +151,8 @@ def _run_case(monkeypatch, tmp_path, behaviour):
 def test_checks_pass_on_runs_that_behave_as_the_thesis_says(monkeypatch, tmp_path):
     result = _run_case(monkeypatch, tmp_path, THESIS)
     assert [ok for _, ok in result["checks"]] == [True] * 7
-    assert any("100% crushed" in row for row in result["rows"])
+    assert any("the 20 crushed ones' at 0 deg" in row for row in result["rows"])
+    assert any("(0 crushed)" in row for row in result["rows"])
     # 6 eps_max settings and 4 edge settings, on lattice 1 in quick mode
     assert sum(row.startswith(("eps_max", "no eps_max")) for row in result["rows"]) == 10
 

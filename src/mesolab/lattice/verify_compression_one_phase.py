@@ -141,16 +141,19 @@ def wedge_damage_ratio(data: dict, summary: dict) -> float:
 
 def _row(label: str, data: dict, summary: dict) -> str:
     duct = energy_ductility(summary)
+    crushed = int(np.sum(_broken(summary)[:, 6] < 0))
+    if crushed > 1:
+        band = f" (the {crushed} crushed ones' at {crushed_axis(summary):.0f} deg)"
+    else:
+        band = f" ({crushed} crushed)" if "eps_max" in data["material"] else ""
     return (f"{label}: peak {abs(summary['peak_stress']) / 1e6:.1f} MPa at strain "
             f"{abs(summary['strain_at_peak']):.2e}, ductility {duct:.3f}"
             + (" (no softening to half the peak by the run's end)"
                if not np.isfinite(duct) else "")
-            + f", {summary['broken_beams']} beams removed ({crushed_share(summary):.0%} "
-            f"crushed), their centres' main axis at {crack_axis(summary):.0f} deg"
-            + (f" (the crushed ones' at {crushed_axis(summary):.0f} deg)"
-               if "eps_max" in data["material"] else "")
-            + f" and the beams at {broken_inclination(data, summary):.0f} deg from the "
-            f"horizontal, wedge/rest damage density {wedge_damage_ratio(data, summary):.2f}"
+            + f", {summary['broken_beams']} beams removed, their centres' main axis at "
+            f"{crack_axis(summary):.0f} deg{band} and the beams at "
+            f"{broken_inclination(data, summary):.0f} deg from the horizontal, wedge/rest "
+            f"damage density {wedge_damage_ratio(data, summary):.2f}"
             f"; stop: {summary['stop_reason']}")
 
 
