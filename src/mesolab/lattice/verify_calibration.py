@@ -68,7 +68,7 @@ def one_phase(test: str, size: float, cell: float, p: float, max_strain: float,
     return data
 
 
-def _broken(r: dict) -> np.ndarray:
+def read_broken(r: dict) -> np.ndarray:
     """broken.csv of a run: step, beam, x, y, z, phase, strain (one row a beam)."""
     with warnings.catch_warnings():
         # a run that removed no beam has the header only
@@ -87,7 +87,7 @@ def broken_inclination(data: dict, r: dict) -> float:
     from mesolab.lattice.scenario import parse_scenario
     from mesolab.specimen.build import build_specimen
 
-    broken = _broken(r)
+    broken = read_broken(r)
     if not len(broken):
         return float("nan")
     specimen = build_specimen(parse_scenario(data).specimen)
@@ -123,7 +123,7 @@ def case_calibration(out: Path, quick: bool) -> dict:
     notch = tension_data[0]["specimen"]["notches"][0]
     tip = np.array([notch["x"] + notch["depth"], notch["y"]])
     for p, r, duct in zip(TENSION_P, tension, t_duct, strict=True):
-        broken = _broken(r)
+        broken = read_broken(r)
         first = broken[np.argsort(broken[:, 0], kind="stable")[:5], 2:4] if len(broken) \
             else np.full((1, 2), np.nan)
         starts.append(float(np.max(np.linalg.norm(first - tip, axis=1))))

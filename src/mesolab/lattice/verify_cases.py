@@ -14,8 +14,9 @@ A case builds ordinary lattice scenarios (the builders :func:`concrete`,
 :func:`mesolab.lattice.verify_runs.run_scenario` and returns its report section: rows
 of measured values, the thesis's statement, and checks (label, passed) where the thesis
 gives a number or a trend. Nothing here is tuned to the thesis's numbers. The
-statistical cases (mesh, compression_one_phase, shear, two_phase, tension_density, tension_grading, size_effect, and the
-lattices of nonlocal, bending and nooru_mohamed) take their seeds from
+statistical cases (mesh, compression_one_phase, shear, two_phase, tension_density,
+tension_grading, size_effect, and the lattices of nonlocal, bending and nooru_mohamed)
+take their seeds from
 :func:`~mesolab.lattice.verify_runs.seeds_for` (``--seeds N``) and state each trend with
 its standard error or, for bending and nonlocal, a sign test.
 """

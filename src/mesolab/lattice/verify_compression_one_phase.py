@@ -24,9 +24,9 @@ Measures, per lattice (the checks compare lattice means):
   horizontal, :func:`crack_axis`, and that of the crushed beams alone,
   :func:`crushed_axis` (with eps_max and p >= 0.3 they make the one band across the
   square; the check of the horizontal main crack reads it); and the removed beams' own
-  mean angle from the
-  horizontal, which is the cracks' angle from the vertical (a beam breaks across the
-  crack it bridges; :func:`~mesolab.lattice.verify_calibration.broken_inclination`);
+  mean angle from the horizontal, which is the cracks' angle from the vertical (a beam
+  breaks across the crack it bridges;
+  :func:`~mesolab.lattice.verify_calibration.broken_inclination`);
 * the wedges: the two triangles with a loaded face as base and their apex on the
   vertical centre line half a side in (45 deg sides, half the square's area), and the
   damage density inside them over that outside (removed beams per beam,
@@ -41,7 +41,7 @@ import numpy as np
 
 from mesolab.analysis.cracks import main_axis_angle
 from mesolab.analysis.curves import energy_ductility
-from mesolab.lattice.verify_calibration import _broken, broken_inclination, one_phase
+from mesolab.lattice.verify_calibration import broken_inclination, one_phase, read_broken
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import difference, finite_median, mean_error
 
@@ -81,7 +81,7 @@ def crack_axis(summary: dict) -> float:
     """Main axis of the removed beams' centres from the horizontal, degrees folded to
     [0, 90] (NaN with fewer than two removed): 0 for a horizontal band of removed
     beams, 90 for a vertical one."""
-    broken = _broken(summary)
+    broken = read_broken(summary)
     angle = main_axis_angle(broken[:, 2:4])
     return float(min(angle, 180.0 - angle)) if np.isfinite(angle) else float("nan")
 
@@ -95,7 +95,7 @@ def crushed_axis(summary: dict) -> float:
     (most of them in the snap after the peak): the band is the crack that the thesis
     calls the main one (Fig. 5.4 g), and the axis of all removed beams reads the square.
     """
-    broken = _broken(summary)
+    broken = read_broken(summary)
     crushed = broken[broken[:, 6] < 0]
     angle = main_axis_angle(crushed[:, 2:4])
     return float(min(angle, 180.0 - angle)) if np.isfinite(angle) else float("nan")
@@ -104,7 +104,7 @@ def crushed_axis(summary: dict) -> float:
 def crushed_share(summary: dict) -> float:
     """Fraction of the removed beams removed in compression (strain below 0 when
     removed; NaN: none removed)."""
-    broken = _broken(summary)
+    broken = read_broken(summary)
     return float(np.mean(broken[:, 6] < 0)) if len(broken) else float("nan")
 
 
@@ -124,7 +124,7 @@ def wedge_damage_ratio(data: dict, summary: dict) -> float:
     from mesolab.lattice.scenario import parse_scenario
     from mesolab.specimen.build import build_specimen
 
-    broken = _broken(summary)
+    broken = read_broken(summary)
     if not len(broken):
         return float("nan")
     size = data["specimen"]["size"][0]
@@ -141,7 +141,7 @@ def wedge_damage_ratio(data: dict, summary: dict) -> float:
 
 def _row(label: str, data: dict, summary: dict) -> str:
     duct = energy_ductility(summary)
-    crushed = int(np.sum(_broken(summary)[:, 6] < 0))
+    crushed = int(np.sum(read_broken(summary)[:, 6] < 0))
     if crushed > 1:
         band = f" (the {crushed} crushed ones' at {crushed_axis(summary):.0f} deg)"
     else:

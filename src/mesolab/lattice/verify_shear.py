@@ -29,7 +29,7 @@ import numpy as np
 from mesolab.analysis.cracks import main_axis_angle
 from mesolab.analysis.curves import energy_ductility
 from mesolab.lattice.scenario import S_CRITICAL
-from mesolab.lattice.verify_calibration import EPS_MIN, _broken, broken_inclination
+from mesolab.lattice.verify_calibration import EPS_MIN, broken_inclination, read_broken
 from mesolab.lattice.verify_runs import run_scenario, seeds_for
 from mesolab.lattice.verify_statistics import difference, finite_median, mean_error
 
@@ -64,7 +64,7 @@ def crack_inclination(summary: dict, size: float) -> float:
     """Inclination of the removed beams' main axis from the horizontal, degrees in
     [0, 90], over the beams whose centres lie in :data:`INNER_BAND` of the height; NaN
     with fewer than :data:`MIN_CRACK_BEAMS` there."""
-    broken = _broken(summary)
+    broken = read_broken(summary)
     height = broken[:, 3] / size
     inner = broken[(height > INNER_BAND[0]) & (height < INNER_BAND[1])]
     if len(inner) < MIN_CRACK_BEAMS:
@@ -76,7 +76,7 @@ def crack_inclination(summary: dict, size: float) -> float:
 def face_share(summary: dict, size: float) -> float:
     """Fraction of the removed beams whose centres lie outside :data:`INNER_BAND`, i.e.
     within 0.15 of the height of a loaded face (NaN: none removed)."""
-    broken = _broken(summary)
+    broken = read_broken(summary)
     if not len(broken):
         return float("nan")
     height = broken[:, 3] / size
