@@ -77,13 +77,18 @@ def compression_scenario(size: float, cell: float, p: float, seed: int, edges: s
     return data
 
 
+def _folded_axis(points: np.ndarray) -> float:
+    """:func:`~mesolab.analysis.cracks.main_axis_angle` folded to [0, 90] deg from the
+    horizontal (NaN for fewer than two points)."""
+    angle = main_axis_angle(points)
+    return float(min(angle, 180.0 - angle)) if np.isfinite(angle) else float("nan")
+
+
 def crack_axis(summary: dict) -> float:
     """Main axis of the removed beams' centres from the horizontal, degrees folded to
     [0, 90] (NaN with fewer than two removed): 0 for a horizontal band of removed
     beams, 90 for a vertical one."""
-    broken = read_broken(summary)
-    angle = main_axis_angle(broken[:, 2:4])
-    return float(min(angle, 180.0 - angle)) if np.isfinite(angle) else float("nan")
+    return _folded_axis(read_broken(summary)[:, 2:4])
 
 
 def crushed_axis(summary: dict) -> float:
@@ -96,9 +101,7 @@ def crushed_axis(summary: dict) -> float:
     calls the main one (Fig. 5.4 g), and the axis of all removed beams reads the square.
     """
     broken = read_broken(summary)
-    crushed = broken[broken[:, 6] < 0]
-    angle = main_axis_angle(crushed[:, 2:4])
-    return float(min(angle, 180.0 - angle)) if np.isfinite(angle) else float("nan")
+    return _folded_axis(broken[broken[:, 6] < 0, 2:4])
 
 
 def crushed_share(summary: dict) -> float:
@@ -139,21 +142,31 @@ def wedge_damage_ratio(data: dict, summary: dict) -> float:
     return float(density_in / density_out) if density_out > 0 else float("inf")
 
 
-def _row(label: str, data: dict, summary: dict) -> str:
-    duct = energy_ductility(summary)
-    crushed = int(np.sum(read_broken(summary)[:, 6] < 0))
-    if crushed > 1:
-        band = f" (the {crushed} crushed ones' at {crushed_axis(summary):.0f} deg)"
+def measures(data: dict, summary: dict) -> dict:
+    """One run's measures, each computed once (two specimen rebuilds: the beam angle's
+    and the wedges'): post/pre-peak energy, crushed beams, the removed and the crushed
+    beams' main axes, the removed beams' mean angle, the wedge/rest damage density."""
+    return {"ductility": energy_ductility(summary),
+            "crushed": int(np.sum(read_broken(summary)[:, 6] < 0)),
+            "crushed_share": crushed_share(summary),
+            "axis": crack_axis(summary), "crushed_axis": crushed_axis(summary),
+            "beam_angle": broken_inclination(data, summary),
+            "wedge": wedge_damage_ratio(data, summary)}
+
+
+def _row(label: str, data: dict, summary: dict, m: dict) -> str:
+    """A run's report row from its :func:`measures` ``m``."""
+    if m["crushed"] > 1:
+        band = f" (the {m['crushed']} crushed ones' at {m['crushed_axis']:.0f} deg)"
     else:
-        band = f" ({crushed} crushed)" if "eps_max" in data["material"] else ""
+        band = f" ({m['crushed']} crushed)" if "eps_max" in data["material"] else ""
     return (f"{label}: peak {abs(summary['peak_stress']) / 1e6:.1f} MPa at strain "
-            f"{abs(summary['strain_at_peak']):.2e}, ductility {duct:.3f}"
+            f"{abs(summary['strain_at_peak']):.2e}, ductility {m['ductility']:.3f}"
             + (" (no softening to half the peak by the run's end)"
-               if not np.isfinite(duct) else "")
+               if not np.isfinite(m["ductility"]) else "")
             + f", {summary['broken_beams']} beams removed, their centres' main axis at "
-            f"{crack_axis(summary):.0f} deg{band} and the beams at "
-            f"{broken_inclination(data, summary):.0f} deg from the horizontal, wedge/rest "
-            f"damage density {wedge_damage_ratio(data, summary):.2f}"
+            f"{m['axis']:.0f} deg{band} and the beams at {m['beam_angle']:.0f} deg from "
+            f"the horizontal, wedge/rest damage density {m['wedge']:.2f}"
             f"; stop: {summary['stop_reason']}")
 
 
@@ -181,37 +194,36 @@ def case_compression_one_phase(out: Path, quick: bool) -> dict:
     case's compression cell)."""
     size, cell = (0.05 if quick else 0.1), 0.002
     seeds = seeds_for((1,) if quick else (1, 2, 3))
-    crushing: dict[float, list[tuple[dict, dict]]] = {}
-    edges: dict[tuple[float, str], list[tuple[dict, dict]]] = {}
+    # (scenario, summary, measures) of each run, by p with eps_max and by (p, edges)
+    crushing: dict[float, list[tuple[dict, dict, dict]]] = {}
+    edges: dict[tuple[float, str], list[tuple[dict, dict, dict]]] = {}
+    rows = []
     for folder, data in planned_runs(size, cell, seeds):
         summary = run_scenario(data, out / folder)
-        p = data["material"]["p"]
+        m = measures(data, summary)
+        p, seed = data["material"]["p"], data["specimen"]["seed"]
         if "eps_max" in data["material"]:
-            crushing.setdefault(p, []).append((data, summary))
+            crushing.setdefault(p, []).append((data, summary, m))
+            label = f"eps_max = {EPS_MAX}, p = {p}, lattice {seed}"
         else:
-            edges.setdefault((p, data["loading"]["edges"]), []).append((data, summary))
+            face = data["loading"]["edges"]
+            edges.setdefault((p, face), []).append((data, summary, m))
+            label = f"no eps_max, {face} edges, p = {p}, lattice {seed}"
+        rows.append(_row(label, data, summary, m))
 
-    rows = []
-    for p, runs in crushing.items():
-        for seed, (data, summary) in zip(seeds, runs, strict=True):
-            rows.append(_row(f"eps_max = {EPS_MAX}, p = {p}, lattice {seed}", data, summary))
-    for (p, face), runs in edges.items():
-        for seed, (data, summary) in zip(seeds, runs, strict=True):
-            rows.append(_row(f"no eps_max, {face} edges, p = {p}, lattice {seed}", data,
-                             summary))
+    def of(runs_by_key: dict, key: str) -> dict:
+        return {k: [m[key] for _, _, m in runs] for k, runs in runs_by_key.items()}
 
-    strength = _means({p: [abs(s["peak_stress"]) for _, s in runs]
+    strength = _means({p: [abs(s["peak_stress"]) for _, s, _ in runs]
                        for p, runs in crushing.items()})
-    ductility = {p: finite_median([energy_ductility(s) for _, s in runs])
-                 for p, runs in crushing.items()}
-    axis = {p: [crushed_axis(s) for _, s in runs] for p, runs in crushing.items()}
-    beams = {p: [broken_inclination(d, s) for d, s in runs] for p, runs in crushing.items()}
-    axis_mean, beams_mean = _means(axis), _means(beams)
-    crushed = _means({p: [crushed_share(s) for _, s in runs] for p, runs in crushing.items()})
+    ductility = {p: finite_median(v) for p, v in of(crushing, "ductility").items()}
+    axis_mean = _means(of(crushing, "crushed_axis"))
+    beams_mean = _means(of(crushing, "beam_angle"))
+    crushed = _means(of(crushing, "crushed_share"))
     rows.append("peak strain with eps_max, lattice means ('around 10x smaller' than "
                 "concrete's, Sect. 5.1's conclusion 1; reported, not checked): "
                 + ", ".join(f"p = {p}: "
-                            f"{np.mean([abs(s['strain_at_peak']) for _, s in runs]):.2e}"
+                            f"{np.mean([abs(s['strain_at_peak']) for _, s, _ in runs]):.2e}"
                             for p, runs in crushing.items()))
     rows.append("share of the removed beams crushed (strain below -eps_max), lattice "
                 "means: " + ", ".join(f"p = {p}: {v:.0%}" for p, v in crushed.items()))
@@ -225,14 +237,11 @@ def case_compression_one_phase(out: Path, quick: bool) -> dict:
                     for p in NOT_BRITTLE_P)
     high_p = [p for p in CRUSHING_P if p >= 0.3]
     low_p = (0.001, 0.025)  # Fig. 5.4 (l) and (j)
-    without = [abs(s["peak_stress"]) for _, s in edges[(0.001, "smooth")]]
-    with_eps_max = [abs(s["peak_stress"]) for _, s in crushing[0.001]]
+    without = [abs(s["peak_stress"]) for _, s, _ in edges[(0.001, "smooth")]]
+    with_eps_max = [abs(s["peak_stress"]) for _, s, _ in crushing[0.001]]
     gap = abs(np.mean(with_eps_max) / np.mean(without) - 1.0)
 
-    edge_beams = {key: [broken_inclination(d, s) for d, s in runs]
-                  for key, runs in edges.items()}
-    edge_wedges = {key: [wedge_damage_ratio(d, s) for d, s in runs]
-                   for key, runs in edges.items()}
+    edge_beams, edge_wedges = of(edges, "beam_angle"), of(edges, "wedge")
     edge_beams_mean, edge_wedges_mean = _means(edge_beams), _means(edge_wedges)
     n = len(seeds)
     checks = [
